@@ -281,6 +281,146 @@ def test_plot_walk_and_world(tiny_walk, tiny_world, tmp_path):
         plot.plot_world(tiny_world, tmp_path / "world.gif")
 
 
+# --- several users (docs/model.md#users) ---------------------------------------------------------
+ONE_USER_FRAMES_SHA256 = "a551b3577743e7c8e55992cd99f20e6eb76232112d63c7a0afde2458f635c096"
+"""Frames 0, 239, 478, 717 of ``tiny_walk`` at 400×200, as drawn before pictures of several users."""
+
+
+@pytest.fixture(scope="module")
+def walk3(tiny_world):
+    return render.record_walk(tiny_world, ControllerSpec(name="arc"), path=0, seed=3,
+                              options=SimOptions(users=3))
+
+
+def _inside(frame, layout, space, pose, r):
+    """The pixel half a radius beside the centre, away from the heading tick."""
+    x, y, h = pose
+    return _pixel(frame, layout, space, (x - 0.5 * r * np.sin(h), y + 0.5 * r * np.cos(h)))
+
+
+def _phys(result, i):
+    return result.trace[i, [COL["phys_x"], COL["phys_y"], COL["phys_heading_rad"]]]
+
+
+def _apart(walk, i):
+    """Are all users of ``walk`` in the room at row ``i``, their circles apart?"""
+    if any(i >= len(r.trace) for r in walk.results):
+        return False
+    xy = np.array([_phys(r, i)[:2] for r in walk.results])
+    d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))
+    return d[np.triu_indices(len(xy), 1)].min() > 2.5 * walk.world.user.radius_m
+
+
+def test_one_user_is_drawn_as_before(tiny_walk, tiny_world):
+    import hashlib
+
+    assert tiny_walk.users == 1 and tiny_walk.results == (tiny_walk.result,)
+    assert tiny_walk.world is tiny_world
+    layout = render.make_layout(tiny_walk.world, (400, 200))
+    n = tiny_walk.n_frames
+    frames = list(render.iter_frames(tiny_walk, range(0, n, n // 4), layout=layout))
+    assert hashlib.sha256(b"".join(f.tobytes() for f in frames)).hexdigest() == \
+        ONE_USER_FRAMES_SHA256
+    explicit = render.record_walk(tiny_world, ControllerSpec(name="arc"), path=0, seed=3,
+                                  options=SimOptions(users=1))
+    assert explicit.users == 1 and np.array_equal(explicit.result.trace, tiny_walk.result.trace)
+    # a single user's GIF keeps its colour table: no colour of the other users in it
+    others = {render.user_colours(u)[k] for u in range(1, 6) for k in (0, 1)}
+    others.add(render.user_colours(0)[1])
+    assert not others & set(render._ONE_USER_PALETTE)
+    assert set(render._ONE_USER_PALETTE) | others == set(PALETTE)
+
+
+def test_every_user_in_their_colour(walk3):
+    assert walk3.users == 3 and walk3.user == 0 and [r.user for r in walk3.results] == [0, 1, 2]
+    assert walk3.world.physical.n_users_bodies == 2
+    fills = [render.user_colours(u)[0] for u in range(3)]
+    assert fills[0] == COLOURS["user"] and len(set(fills)) == 3 and set(fills) <= set(PALETTE)
+    i = next(i for i in range(60, walk3.n_frames, 7) if _apart(walk3, i))
+    state = render.frame_state(walk3, i)
+    assert [o.user for o in state.physical.others] == [1, 2] and not state.virtual.others
+    assert "user 0 of 3" in state.caption
+    layout = render.make_layout(walk3.world, (600, 300), users=3)
+    frame = render.draw_frame(layout, state)
+    r = walk3.world.user.radius_m
+    for u, res in enumerate(walk3.results):
+        assert _inside(frame, layout, "physical", _phys(res, i), r) == fills[u]
+    virt = walk3.result.trace[i, [COL["virt_x"], COL["virt_y"], COL["virt_heading_rad"]]]
+    assert _inside(frame, layout, "virtual", virt, r) == fills[0]
+    colours = {tuple(c) for c in np.unique(frame.reshape(-1, 3), axis=0)}
+    assert colours <= set(PALETTE) and render.user_colours(1)[1] in colours  # user 1's trail
+    assert COLOURS["moving"] not in colours  # the bodies are drawn as users, not obstacles
+    # the shown user's physical visibility polygon leaves the other users' bodies out
+    from shapely.geometry import Point, Polygon
+
+    seen = Polygon(state.physical.polygon)
+    for res in walk3.results[1:]:
+        assert not seen.contains(Point(*_phys(res, i)[:2]))
+
+
+def test_finished_users_leave_the_picture(walk3):
+    last = max(walk3.results, key=lambda r: r.frames)
+    gone = min(walk3.results, key=lambda r: r.frames)
+    assert gone.frames < last.frames
+    walk = replace(walk3, result=last)
+    i = gone.frames + (last.frames - gone.frames) // 2
+    state = render.frame_state(walk, i)
+    assert gone.user not in [o.user for o in state.physical.others]
+    assert [o.user for o in state.physical.others] == [
+        r.user for r in walk3.results if r is not last and r.frames > i]
+    layout = render.make_layout(walk.world, (600, 300), users=3, user=last.user)
+    frame = render.draw_frame(layout, state)
+    left = _inside(frame, layout, "physical", _phys(gone, gone.frames - 1), walk.world.user.radius_m)
+    assert left != render.user_colours(gone.user)[0]
+    assert render.frame_state(walk, gone.frames - 1).physical.others  # still there before
+
+
+def test_record_walk_checks_the_user(tiny_world):
+    with pytest.raises(ConfigError, match=r"user 2 is not in the trial: it has 2 users \(0..1\)"):
+        render.record_walk(tiny_world, ControllerSpec(name="arc"), path=0, seed=3,
+                           options=SimOptions(users=2), user=2)
+
+
+def test_plot_of_several_users(walk3, tmp_path):
+    fig = plot.walk_figure(replace(walk3, result=walk3.results[1]))
+    phys, virt = fig.axes[:2]
+    assert {ln.get_label() for ln in phys.get_lines()} >= {f"user {u} physical path" for u in range(3)}
+    assert "user 1 virtual path" in {ln.get_label() for ln in virt.get_lines()}
+    assert not {"user 0 virtual path", "user 2 virtual path"} & {ln.get_label() for ln in virt.get_lines()}
+    assert "user 1 of 3" in fig.get_suptitle()
+    out = plot.plot_walk(walk3, tmp_path / "users.png", dpi=50)
+    assert iio.imread(out).ndim == 3
+
+
+def test_cli_render_shows_the_chosen_user(tiny_file, tmp_path, capsys):
+    from walker.files.worldfile import load_world
+
+    out = tmp_path / "two.gif"
+    assert main(["render", str(tiny_file), "--controller", "arc", "--users", "2", "--user", "1",
+                 "--frames", "3", "--stride", "2", "--size", "400x200", "--out", str(out)]) == 0
+    assert "user 1 of 2" in capsys.readouterr().out
+    frames = iio.imread(out, index=None)
+    walk = render.record_walk(load_world(tiny_file), ControllerSpec(name="arc"), path=0, seed=0,
+                              options=SimOptions(users=2), user=1)
+    layout = render.make_layout(walk.world, (400, 200), users=2, user=1)
+    for k, i in enumerate((0, 2, 4)):
+        assert np.array_equal(frames[k], render.draw_frame(layout, render.frame_state(
+            walk, i, trail_from=0)))
+        virt = walk.result.trace[i, [COL["virt_x"], COL["virt_y"], COL["virt_heading_rad"]]]
+        assert _inside(frames[k], layout, "virtual", virt, walk.world.user.radius_m) in (
+            render.user_colours(1)[0], COLOURS["reset_flag"])
+    v0 = walk.results[0].trace[0, [COL["virt_x"], COL["virt_y"], COL["virt_heading_rad"]]]
+    assert _inside(frames[0], layout, "virtual", v0, walk.world.user.radius_m) != \
+        render.user_colours(0)[0]  # user 0's virtual world is not shown
+    assert main(["plot", str(tiny_file), "--controller", "arc", "--users", "2", "--user", "1",
+                 "--out", str(tmp_path / "two.png"), "--dpi", "40"]) == 0
+    assert "path 0 user 1 of 2" in capsys.readouterr().out
+    assert main(["render", str(tiny_file), "--controller", "arc", "--users", "2", "--user", "2",
+                 "--out", str(tmp_path / "no.gif")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "user 2 is not in the trial: it has 2 users (0..1)" in err[0]
+
+
 # --- commands -----------------------------------------------------------------------------------
 def test_cli_render_writes_gif(tiny_file, tmp_path, capsys):
     out = tmp_path / "media" / "tiny.gif"

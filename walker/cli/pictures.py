@@ -50,7 +50,9 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("render", help="animate one walk: physical and virtual panels (GIF/MP4)",
                        description="Simulate one path and animate it off-screen: the physical "
                        "and the virtual world side by side, visibility polygons and slices where "
-                       "the controller explains them.")
+                       "the controller explains them. With --users N every user is drawn in the "
+                       "physical room in their own colour, and the virtual world is user K's "
+                       "(--user K).")
     p._sub = "render"
     _add_trial_options(p)
     p.add_argument("--out", required=True, help="output file: .gif, or .mp4 (needs the 'video' extra)")
@@ -67,7 +69,8 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("plot", help="picture of one whole walk: both trails and the resets",
                        description="Simulate one path and draw it whole: the physical and the "
-                       "virtual trail, every reset, the start and the end (PNG, SVG or PDF).")
+                       "virtual trail, every reset, the start and the end (PNG, SVG or PDF); with "
+                       "--users N every user's physical trail and user K's virtual one (--user K).")
     p._sub = "plot"
     _add_trial_options(p)
     p.add_argument("--out", required=True, help="output file (.png, .svg or .pdf)")
@@ -94,7 +97,8 @@ def _record(args):
     world = load_world(args.world)
     check_world_settings(world)
     [spec] = controller_specs([args.controller], args.param, args.reset, args.reset_param)
-    return record_walk(world, spec, path=args.path, seed=args.seed, options=sim_options(args))
+    return record_walk(world, spec, path=args.path, seed=args.seed, options=sim_options(args),
+                       user=args.user)
 
 
 def _cmd_render(args) -> int:
@@ -110,9 +114,10 @@ def _cmd_render(args) -> int:
     t2 = time.perf_counter()
     r = walk.result
     slices = "" if walk.explain else " (no slices: the controller has no explain_frame)"
+    who = f"user {r.user} of {r.users}: " if walk.users > 1 else ""
     print(f"{info.path}: {info.frames} frames {info.width_px}x{info.height_px} at {info.fps:g} fps, "
           f"t {info.first_time_s:.1f}-{info.last_time_s:.1f} s, {info.resets_shown} resets shown, "
-          f"{info.bytes / 1e6:.2f} MB{slices}; trial {r.frames} frames, {r.resets} resets "
+          f"{info.bytes / 1e6:.2f} MB{slices}; trial {who}{r.frames} frames, {r.resets} resets "
           f"[simulated in {t1 - t0:.1f} s, drawn in {t2 - t1:.1f} s]")
     return 0
 
@@ -124,7 +129,8 @@ def _cmd_plot(args) -> int:
     walk = _record(args)
     out = plot_walk(walk, args.out, dpi=args.dpi)
     r = walk.result
-    print(f"{out}: {r.controller} path {r.path} seed {r.seed}, {r.resets} resets, "
+    who = f" user {r.user} of {r.users}" if walk.users > 1 else ""
+    print(f"{out}: {r.controller} path {r.path}{who} seed {r.seed}, {r.resets} resets, "
           f"{r.virtual_distance_m:.1f} m virtual, {r.frames} frames")
     return 0
 

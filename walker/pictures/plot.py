@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from walker.errors import ConfigError
-from walker.pictures.render import COLOURS, Walk
+from walker.pictures.render import COLOURS, Walk, user_colours
 from walker.simulation.frame import TRACE_COLUMNS
 from walker.world import Environment, World, regular_polygon
 
@@ -76,15 +76,17 @@ def _panels(world: World, title: str) -> tuple[Figure, tuple]:
     return fig, tuple(axes)
 
 
-def _shared_legend(fig: Figure, axes) -> None:
-    """One legend under both panels (each label once), so no panel content is covered."""
+def _shared_legend(fig: Figure, axes, ncol: int | None = None) -> None:
+    """One legend under both panels (each label once), so no panel content is covered; in
+    ``ncol`` columns (default: one row)."""
     seen: dict[str, object] = {}
     for ax in axes:
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             seen.setdefault(label, handle)
     labels = sorted(seen, key=lambda k: not k.endswith(" path"))  # the two paths first
     if labels:
-        fig.legend([seen[k] for k in labels], labels, loc="outside lower center", ncol=len(seen),
+        fig.legend([seen[k] for k in labels], labels, loc="outside lower center",
+                   ncol=len(seen) if ncol is None else min(ncol, len(seen)),
                    fontsize=8, frameon=False)
 
 
@@ -136,41 +138,73 @@ def world_figure(world: World) -> Figure:
 
 
 def walk_figure(walk: Walk) -> Figure:
-    """One whole traced walk: physical and virtual trails, reset points, start and end."""
+    """One whole traced walk: physical and virtual trails, reset points, start and end.
+
+    With several users (docs/model.md#users) the physical panel has every user's trail in their
+    colour (:func:`walker.pictures.render.user_colours`), the virtual panel the shown user's.
+    """
     r = walk.result
     trace = r.trace
     if trace is None or len(trace) == 0:
         raise ValueError("the walk has no trace (record it with walker.pictures.render.record_walk)")
-    title = (f"{r.world} · {r.controller} (reset {r.reset_policy}) · path {r.path} · seed {r.seed}: "
-             f"{r.resets} resets, {r.virtual_distance_m:.1f} m virtual, "
+    several = walk.users > 1
+    who = f" · user {r.user} of {r.users}" if several else ""
+    title = (f"{r.world} · {r.controller} (reset {r.reset_policy}) · path {r.path}{who} · "
+             f"seed {r.seed}: {r.resets} resets, {r.virtual_distance_m:.1f} m virtual, "
              f"{r.physical_distance_m:.1f} m physical, {r.sim_time_s:.0f} s"
              + ("" if r.status == "ok" else f" [{r.status}]"))
+    if several:
+        title += "\nin the room: " + ", ".join(
+            f"user {o.user} {o.resets} resets" + ("" if o.status == "ok" else f" [{o.status}]")
+            for o in walk.results if o is not r)
     fig, axes = _panels(walk.world, title)
-    started = trace[:, _COL["reset_started"]] > 0
     moving = r.moving_trace or {}
     for ax, space, env in zip(axes, ("physical", "virtual"),
                               (walk.world.physical, walk.world.virtual), strict=True):
-        x = trace[:, _COL[f"{space[:4]}_x"]]
-        y = trace[:, _COL[f"{space[:4]}_y"]]
-        ax.plot(x, y, color=_rgb(f"{space}_edge"), linewidth=0.6, alpha=0.85, zorder=4,
-                label=f"{space} path")
-        if space in moving:  # drawn under the path (zorder), listed after it in the legend
+        if not several:
+            _trail(ax, trace, space, _rgb(f"{space}_edge"), f"{space} path",
+                   f"reset ({int(np.count_nonzero(trace[:, _COL['reset_started']]))})",
+                   _rgb("user"), moving=(env, moving.get(space)))
+            continue
+        if space in moving:
             _moving_history(ax, env, moving[space])
-        ax.plot(x[started], y[started], linestyle="none", marker="x", markersize=5,
-                markeredgewidth=1.2, color=_rgb("reset_mark"), zorder=6,
-                label=f"reset ({int(started.sum())})")
-        ax.plot([x[0]], [y[0]], linestyle="none", marker="o", markersize=8,
-                markerfacecolor=_rgb("user"), markeredgecolor="black", zorder=7, label="start")
-        ax.plot([x[-1]], [y[-1]], linestyle="none", marker="s", markersize=7,
-                markerfacecolor="white", markeredgecolor="black", zorder=7, label="end")
-    _shared_legend(fig, axes)
+        shown = walk.results if space == "physical" else (r,)
+        for o in shown:
+            fill, line = (tuple(v / 255 for v in c) for c in user_colours(o.user))
+            colour = line if space == "physical" else _rgb(f"{space}_edge")
+            _trail(ax, o.trace, space, colour, f"user {o.user} {space} path", "reset", fill)
+    _shared_legend(fig, axes, ncol=None if not several else 5)
     return fig
 
 
+def _trail(ax, trace: np.ndarray, space: str, colour, label: str, reset_label: str,
+           start_fill, *, moving=(None, None)) -> None:
+    """One user's trail in one panel: the path, a × per reset, the start and the end; the
+    moving obstacles ``(env, centres)`` are drawn under the path (zorder), listed after it in
+    the legend."""
+    if trace is None or len(trace) == 0:
+        return
+    x = trace[:, _COL[f"{space[:4]}_x"]]
+    y = trace[:, _COL[f"{space[:4]}_y"]]
+    started = trace[:, _COL["reset_started"]] > 0
+    ax.plot(x, y, color=colour, linewidth=0.6, alpha=0.85, zorder=4, label=label)
+    if moving[1] is not None:
+        _moving_history(ax, *moving)
+    ax.plot(x[started], y[started], linestyle="none", marker="x", markersize=5,
+            markeredgewidth=1.2, color=_rgb("reset_mark"), zorder=6, label=reset_label)
+    ax.plot([x[0]], [y[0]], linestyle="none", marker="o", markersize=8,
+            markerfacecolor=start_fill, markeredgecolor="black", zorder=7, label="start")
+    ax.plot([x[-1]], [y[-1]], linestyle="none", marker="s", markersize=7,
+            markerfacecolor="white", markeredgecolor="black", zorder=7, label="end")
+
+
 def _moving_history(ax, env: Environment, centres: np.ndarray) -> None:
-    """Tracks of the moving obstacles, with faded rings at a few times (paper Fig. 5 style)."""
+    """Tracks of the moving obstacles, with faded rings at a few times (paper Fig. 5 style).
+    Other users' bodies are left out (their trails are drawn as users)."""
     samples = np.linspace(0, len(centres) - 1, _MOVING_SAMPLES).round().astype(int)
     for k, m in enumerate(env.moving_obstacles):
+        if m.motion == "user":
+            continue
         c = centres[:, k]
         ax.plot(c[:, 0], c[:, 1], color=_rgb("moving"), linewidth=0.5, alpha=0.6, zorder=3,
                 label="moving obstacles" if k == 0 else None)

@@ -15,7 +15,14 @@ obstacles, the visibility polygons (physical blue, virtual red, as in the paper'
 slices (yellow) and steering direction (green), the trails since the first frame drawn, a × where
 each reset started, the user's circle with its heading and (physical) reset buffer, a RESET flag
 while a reset runs, and a caption (time, resets so far, current gains), legend and scale bar.
-All colours are in :data:`COLOURS`.
+
+With several users in the room (docs/model.md#users) :func:`record_walk` keeps every user's traced
+result; the physical panel draws every user still in the room in their own colour
+(:func:`user_colours`) with their trail, resets and reset buffer, and the virtual panel, the
+visibility polygons and the slices are those of one shown user, whose physical visibility polygon
+has the other users' bodies in it (their moving-obstacle centres in the shown user's trace). A
+user who has finished their path has left the room and is no longer drawn. One user is drawn
+exactly as before. All colours are in :data:`COLOURS`.
 """
 
 from __future__ import annotations
@@ -50,6 +57,9 @@ __all__ = [
     "PanelState",
     "FrameState",
     "RenderInfo",
+    "USER_COLOURS",
+    "UserState",
+    "user_colours",
     "record_walk",
     "parse_size",
     "make_layout",
@@ -92,11 +102,44 @@ COLOURS: Mapping[str, tuple[int, int, int]] = MappingProxyType({
     "reset_text": (255, 255, 255),
     "text": (0, 0, 0),
     "caption_bg": (255, 255, 255),
+    # several users (docs/model.md#users): each user's circle and physical trail (USER_COLOURS);
+    # user 0's circle is "user", as with one user; the virtual trail stays red
+    "user_1": (150, 80, 210),          # purple
+    "user_2": (0, 175, 175),           # teal
+    "user_3": (225, 60, 160),          # magenta
+    "user_4": (150, 95, 40),           # brown
+    "user_5": (150, 200, 40),          # lime
+    "user_trail_0": (185, 95, 0),      # dark orange
+    "user_trail_1": (100, 40, 150),
+    "user_trail_2": (0, 115, 115),
+    "user_trail_3": (160, 25, 105),
+    "user_trail_4": (100, 60, 20),
+    "user_trail_5": (90, 130, 15),
 })
 """Named RGB colours of every drawn element."""
 
+USER_COLOURS: tuple[tuple[str, str], ...] = tuple(
+    ("user" if u == 0 else f"user_{u}", f"user_trail_{u}") for u in range(6))
+"""With several users: the :data:`COLOURS` names of user u's circle and physical trail are
+``USER_COLOURS[u % len(USER_COLOURS)]``. One user keeps the single-user look ("user" and
+"physical_trail")."""
+
 PALETTE: tuple[tuple[int, int, int], ...] = tuple(dict.fromkeys(COLOURS.values()))
 """The distinct colours of :data:`COLOURS`: every pixel of a frame is one of them."""
+
+_ONE_USER_PALETTE = tuple(dict.fromkeys(
+    v for k, v in COLOURS.items() if not (k.startswith("user_") and k != "user_edge")))
+# what a single user's clip is drawn with (its GIF's colour table, as before several users)
+
+
+def user_colours(user: int) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+    """RGB of user ``user``'s circle and physical trail in a picture of several users.
+
+    >>> user_colours(0)[0] == COLOURS["user"] and user_colours(6) == user_colours(0)
+    True
+    """
+    fill, trail = USER_COLOURS[int(user) % len(USER_COLOURS)]
+    return COLOURS[fill], COLOURS[trail]
 
 DEFAULT_SIZE = (800, 400)
 """Frame width and height in pixels."""
@@ -118,8 +161,12 @@ _MODE_RESET = 2
 class Walk:
     """One traced trial, ready to draw.
 
-    ``explain`` is the controller's ``explain_frame`` (None: no slices); ``params`` its resolved
-    parameters, passed to ``explain``.
+    ``result`` is the shown user's (whose virtual world is drawn), ``results`` every user's in
+    user order (one user: just ``result``). With several users ``world`` is the world the trial
+    ran in (:attr:`BatchSimulation.world`): its physical environment holds the other users'
+    bodies as the last moving obstacles, as each result's ``moving_trace`` does. ``explain`` is the
+    controller's ``explain_frame`` (None: no slices); ``params`` its resolved parameters, passed
+    to ``explain``.
     """
 
     world: World
@@ -127,10 +174,28 @@ class Walk:
     controller_name: str
     params: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     explain: Callable[..., Any] | None = None
+    results: tuple[TrialResult, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.results:
+            object.__setattr__(self, "results", (self.result,))
+        elif not any(r is self.result for r in self.results):
+            raise ValueError("the shown result must be one of the walk's results")
 
     @property
     def n_frames(self) -> int:
+        """Frames of the shown user's trace (the clip ends when they finish)."""
         return 0 if self.result.trace is None else len(self.result.trace)
+
+    @property
+    def users(self) -> int:
+        """Users who shared the physical room."""
+        return len(self.results)
+
+    @property
+    def user(self) -> int:
+        """The shown user."""
+        return self.result.user
 
 
 def explainer(controller: object) -> Callable[..., Any] | None:
@@ -148,7 +213,7 @@ def explainer(controller: object) -> Callable[..., Any] | None:
 
 
 def record_walk(world: World, controller, *, path: int, seed: int,
-                options: SimOptions | None = None) -> Walk:
+                options: SimOptions | None = None, user: int = 0) -> Walk:
     """Simulate trial ``path`` of ``world`` with tracing on (the same trial ``walker run`` runs).
 
     Parameters
@@ -159,14 +224,27 @@ def record_walk(world: World, controller, *, path: int, seed: int,
     path, seed : int
         Path index and run seed.
     options : SimOptions, optional
-        Loop switches; ``trace`` is forced on.
+        Loop switches; ``trace`` is forced on; ``users`` (default: the world's ``user.count``)
+        users share the physical room (docs/model.md#users).
+    user : int
+        The user whose virtual world is shown (``Walk.result``), 0 .. users-1.
+
+    Raises
+    ------
+    ConfigError
+        ``user`` is not one of the trial's users.
     """
     ctrl, policy = controller.build(world)
     opts = replace(options or SimOptions(), trace=True)
     sim = BatchSimulation(world, ctrl, policy, seed=seed, n_slots=1, options=opts)
-    [result] = sim.run([int(path)])
-    return Walk(world=world, result=result, controller_name=ctrl.name,
-                params=MappingProxyType(dict(ctrl.params)), explain=explainer(ctrl))
+    n = sim.users
+    if isinstance(user, bool) or not isinstance(user, int | np.integer) or not 0 <= user < n:
+        raise ConfigError(f"user {user!r} is not in the trial: it has {n} user"
+                          f"{'s' if n > 1 else ''} (0..{n - 1})")
+    results = tuple(sorted(sim.run([int(path)]), key=lambda r: r.user))
+    return Walk(world=sim.world if n > 1 else world, result=results[int(user)], results=results,
+                controller_name=ctrl.name, params=MappingProxyType(dict(ctrl.params)),
+                explain=explainer(ctrl))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -187,6 +265,22 @@ class PanelState:
     """(R, 2) positions where resets started."""
     steer_direction: np.ndarray | None = None
     """(2,) direction the controller steers to (drawn as an arrow)."""
+    others: tuple[UserState, ...] = ()
+    """The other users in this environment (the physical room of a trial of several users)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class UserState:
+    """Another user of the room at one frame (drawn in their colour, :func:`user_colours`)."""
+
+    user: int
+    pose: np.ndarray
+    """(3,) x, y, heading (rad)."""
+    trail: np.ndarray | None = None
+    """(T, 2) walked positions, oldest first."""
+    reset_points: np.ndarray | None = None
+    """(R, 2) positions where their resets started."""
+    resetting: bool = False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -197,6 +291,10 @@ class FrameState:
     virtual: PanelState
     caption: str = ""
     resetting: bool = False
+    users: int = 1
+    """Users in the room: with more than one, every user has their own colour."""
+    user: int = 0
+    """The shown user (whose poses ``physical.pose`` and ``virtual.pose`` are)."""
 
 
 # --- layout -----------------------------------------------------------------------------------
@@ -276,13 +374,14 @@ def _check_size(size) -> tuple[int, int]:
 
 
 def make_layout(world: World, size: tuple[int, int] = DEFAULT_SIZE, *,
-                slices: bool = False) -> Layout:
+                slices: bool = False, users: int = 1, user: int = 0) -> Layout:
     """Two side-by-side panels (physical left, virtual right) over a caption strip.
 
     Both panels use one scale (metres to pixels, equal in x and y), so the two environments can be
     compared at a glance; each panel is as wide as its environment needs, and the leftover width
     is shared. The caption strip holds the status line, a one-line legend (with the slice and
-    steering entries when ``slices``) and the scale bar.
+    steering entries when ``slices``; with ``users`` > 1 the users' colours and the shown
+    ``user``'s trails) and the scale bar.
     """
     w, h = _check_size(size)
     font_px = max(9, min(18, h // 26))
@@ -319,7 +418,8 @@ def make_layout(world: World, size: tuple[int, int] = DEFAULT_SIZE, *,
     draw.line([(left_w, 0), (left_w, panel_h)], fill=COLOURS["wall"], width=1)
     caption_top = panel_h + 1
     bar_right = _scale_bar(draw, scale, w - 6, caption_top + line_h + line_h // 2, font)
-    _legend(draw, 4, caption_top + line_h, font_px, bar_right - 12, slices=slices)
+    _legend(draw, 4, caption_top + line_h, font_px, bar_right - 12, slices=slices, users=users,
+            user=user)
     return Layout(world=world, width_px=w, height_px=h, physical=phys, virtual=virt,
                   caption_top_px=caption_top, font_px=font_px, background=image)
 
@@ -383,7 +483,9 @@ def frame_state(walk: Walk, index: int, *, trail_from: int = 0) -> FrameState:
                              include_moving=not world.virtual_moving_hidden)
     n_resets = int(np.count_nonzero(trace[:index + 1, _COL["reset_started"]]))
     g_r, g_t, k = row[_COL["g_r"]], row[_COL["g_t"]], row[_COL["curvature_rad_per_s"]]
-    caption = (f"{walk.controller_name} · path {walk.result.path} · t = {row[_COL['t_s']]:.1f} s · "
+    who = f"user {walk.user} of {walk.users} · " if walk.users > 1 else ""
+    caption = (f"{walk.controller_name} · path {walk.result.path} · {who}"
+               f"t = {row[_COL['t_s']]:.1f} s · "
                f"resets {n_resets} · g_r {g_r:.2f} g_t {g_t:.2f} κ {k:+.3f} rad/s")
     return FrameState(
         physical=PanelState(
@@ -391,13 +493,31 @@ def frame_state(walk: Walk, index: int, *, trail_from: int = 0) -> FrameState:
             slice=_attr(explained, "physical_slice"),
             trail=window[:, [_COL["phys_x"], _COL["phys_y"]]],
             reset_points=window[started][:, [_COL["phys_x"], _COL["phys_y"]]],
-            steer_direction=_attr(explained, "steer_direction")),
+            steer_direction=_attr(explained, "steer_direction"),
+            others=_others(walk, index, trail_from)),
         virtual=PanelState(
             pose=virt, moving_centres=vm, polygon=v_poly,
             slice=_attr(explained, "virtual_slice"),
             trail=window[:, [_COL["virt_x"], _COL["virt_y"]]],
             reset_points=window[started][:, [_COL["virt_x"], _COL["virt_y"]]]),
-        caption=caption, resetting=resetting)
+        caption=caption, resetting=resetting, users=walk.users, user=walk.user)
+
+
+def _others(walk: Walk, index: int, trail_from: int) -> tuple[UserState, ...]:
+    """The other users still in the room at trace row ``index`` (all traces of a trial start at
+    its frame 0; a user who has finished their path has left the room and is not drawn)."""
+    out = []
+    xy = [_COL["phys_x"], _COL["phys_y"]]
+    for r in walk.results:
+        if r is walk.result or r.trace is None or index >= len(r.trace):
+            continue
+        window = r.trace[trail_from:index + 1]
+        started = window[:, _COL["reset_started"]] > 0
+        row = r.trace[index]
+        out.append(UserState(user=r.user, pose=row[xy + [_COL["phys_heading_rad"]]],
+                             trail=window[:, xy], reset_points=window[started][:, xy],
+                             resetting=int(row[_COL["mode"]]) == _MODE_RESET))
+    return tuple(out)
 
 
 def _pose(p: np.ndarray) -> Pose:
@@ -426,6 +546,8 @@ def draw_frame(layout: Layout, state: FrameState) -> np.ndarray:
     draw = _drawer(image)
     world = layout.world
     user = world.user
+    several = state.users > 1
+    fill = user_colours(state.user)[0] if several else COLOURS["user"]
     for space, panel, env, ps in (("physical", layout.physical, world.physical, state.physical),
                                   ("virtual", layout.virtual, world.virtual, state.virtual)):
         s = panel.scale_px_per_m
@@ -440,32 +562,36 @@ def draw_frame(layout: Layout, state: FrameState) -> np.ndarray:
         _draw_static(draw, panel, env, walls=True)
         if ps.moving_centres is not None:
             for m, c in zip(env.moving_obstacles, ps.moving_centres, strict=True):
+                if m.motion == "user":  # another user's body: drawn as that user below
+                    continue
                 ring = regular_polygon(float(c[0]), float(c[1]), m.radius_m, m.sides)
                 draw.polygon(_flat(panel.to_pixel(ring)), fill=COLOURS["moving"],
                              outline=COLOURS["moving_edge"])
-        if ps.trail is not None and len(ps.trail) >= 2:
-            draw.line(_flat(panel.to_pixel(ps.trail)), fill=COLOURS[f"{space}_trail"],
-                      width=_TRAIL_PX, joint="curve")
-        if ps.reset_points is not None:
+        for o in ps.others:
+            _trail(draw, panel, o.trail, user_colours(o.user)[1])
+        trail = COLOURS[f"{space}_trail"]
+        if several and space == "physical":
+            trail = user_colours(state.user)[1]
+        _trail(draw, panel, ps.trail, trail)
+        for points in [o.reset_points for o in ps.others] + [ps.reset_points]:
+            if points is None:
+                continue
             arm = max(3.0, 0.2 * s)
-            for x, y in panel.to_pixel(ps.reset_points):
+            for x, y in panel.to_pixel(points):
                 draw.line([(x - arm, y - arm), (x + arm, y + arm)], fill=COLOURS["reset_mark"],
                           width=2)
                 draw.line([(x - arm, y + arm), (x + arm, y - arm)], fill=COLOURS["reset_mark"],
                           width=2)
+        for o in ps.others:
+            ox, oy = panel.to_pixel(o.pose[:2])
+            _dashed_circle(draw, ox, oy, user.trigger_distance_m * s, COLOURS["buffer"])
+            _user_circle(draw, ox, oy, float(o.pose[2]), user.radius_m * s,
+                         user_colours(o.user)[0], o.resetting)
         x, y = panel.to_pixel(ps.pose[:2])
         if space == "physical":
             _dashed_circle(draw, x, y, user.trigger_distance_m * s, COLOURS["buffer"])
         r = user.radius_m * s
-        if state.resetting:  # the user turns on the spot: ring the circle in the reset colour
-            draw.ellipse([x - r, y - r, x + r, y + r], fill=COLOURS["user"],
-                         outline=COLOURS["reset_flag"], width=3)
-        else:
-            draw.ellipse([x - r, y - r, x + r, y + r], fill=COLOURS["user"],
-                         outline=COLOURS["user_edge"], width=1)
-        hx, hy = math.cos(ps.pose[2]), -math.sin(ps.pose[2])
-        draw.line([(x, y), (x + _HEADING_TICK * r * hx, y + _HEADING_TICK * r * hy)],
-                  fill=COLOURS["heading"], width=2)
+        _user_circle(draw, x, y, float(ps.pose[2]), r, fill, state.resetting)
         if ps.steer_direction is not None:
             d = np.asarray(ps.steer_direction, dtype=np.float64)
             n = float(np.hypot(d[0], d[1]))
@@ -484,6 +610,26 @@ def draw_frame(layout: Layout, state: FrameState) -> np.ndarray:
     if state.caption:
         _text(draw, 4, layout.caption_top_px + (layout.font_px + 5) / 2, state.caption, font)
     return np.asarray(image)
+
+
+def _trail(draw, panel: Panel, trail: np.ndarray | None, colour) -> None:
+    if trail is not None and len(trail) >= 2:
+        draw.line(_flat(panel.to_pixel(trail)), fill=colour, width=_TRAIL_PX, joint="curve")
+
+
+def _user_circle(draw, x: float, y: float, heading: float, r: float, fill,
+                 resetting: bool) -> None:
+    """A user's circle at pixel (x, y), radius ``r`` px, with the heading tick; ringed in the
+    reset colour while the user turns on the spot."""
+    if resetting:
+        draw.ellipse([x - r, y - r, x + r, y + r], fill=fill, outline=COLOURS["reset_flag"],
+                     width=3)
+    else:
+        draw.ellipse([x - r, y - r, x + r, y + r], fill=fill, outline=COLOURS["user_edge"],
+                     width=1)
+    hx, hy = math.cos(heading), -math.sin(heading)
+    draw.line([(x, y), (x + _HEADING_TICK * r * hx, y + _HEADING_TICK * r * hy)],
+              fill=COLOURS["heading"], width=2)
 
 
 def _drawer(image: Image.Image) -> ImageDraw.ImageDraw:
@@ -551,7 +697,8 @@ def _text(draw, x: float, y_mid: float, text: str, font) -> float:
     return x + draw.textlength(text, font=font)
 
 
-def _legend(draw, x: float, top_px: float, font_px: int, max_x: float, *, slices: bool) -> None:
+def _legend(draw, x: float, top_px: float, font_px: int, max_x: float, *, slices: bool,
+            users: int = 1, user: int = 0) -> None:
     """One line of swatches naming what is drawn; items that do not fit are left out."""
     font = _font(font_px)
     y = top_px + (font_px + 5) / 2
@@ -567,19 +714,28 @@ def _legend(draw, x: float, top_px: float, font_px: int, max_x: float, *, slices
             return x0 + len(names) * (2 * r + 2)
         return swatch
 
-    def user(x0):
+    def one_user(x0):
         draw.ellipse([x0, y - r, x0 + 2 * r, y + r], fill=COLOURS["user"],
                      outline=COLOURS["user_edge"])
         return x0 + 2 * r + 2
+
+    def several_users(x0):
+        for u in range(min(users, len(USER_COLOURS))):
+            draw.ellipse([x0, y - r, x0 + 2 * r, y + r], fill=user_colours(u)[0],
+                         outline=COLOURS["user_edge"])
+            x0 += 2 * r + 2
+        return x0
 
     def buffer(x0):
         _dashed_circle(draw, x0 + r + 1, y, r + 1, COLOURS["buffer"])
         return x0 + 2 * r + 4
 
+    trails = (COLOURS["physical_trail"] if users == 1 else user_colours(user)[1],
+              COLOURS["virtual_trail"])
+
     def trail(x0):
-        for k, name in enumerate(("physical_trail", "virtual_trail")):
-            draw.line([(x0, y - 2 + 4 * k), (x0 + 3 * r, y - 2 + 4 * k)], fill=COLOURS[name],
-                      width=2)
+        for k, colour in enumerate(trails):
+            draw.line([(x0, y - 2 + 4 * k), (x0 + 3 * r, y - 2 + 4 * k)], fill=colour, width=2)
         return x0 + 3 * r + 2
 
     def cross(x0):
@@ -594,9 +750,11 @@ def _legend(draw, x: float, top_px: float, font_px: int, max_x: float, *, slices
     items = [(fills(("physical", "virtual")), "visible")]
     if slices:
         items += [(fills(("slice",)), "slices"), (steer, "steer")]
-    items += [(user, "user"), (buffer, "reset buffer"), (trail, "trails"), (cross, "reset")]
+    items += [(one_user, "user") if users == 1 else (several_users, "users"),
+              (buffer, "reset buffer"), (trail, "trails"), (cross, "reset")]
     for swatch, label in items:
-        need = 3 * (2 * r + 2) + 3 + draw.textlength(label, font=font)
+        wide = min(users, len(USER_COLOURS)) if label == "users" else 3
+        need = max(3, wide) * (2 * r + 2) + 3 + draw.textlength(label, font=font)
         if x + need > max_x:
             break
         x = _text(draw, swatch(x) + 3, y, label, font) + gap
@@ -618,11 +776,16 @@ def _font(size_px: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
 def iter_frames(walk: Walk, indices: Iterable[int], *, size: tuple[int, int] = DEFAULT_SIZE,
                 layout: Layout | None = None) -> Iterator[np.ndarray]:
     """Frames for trace rows ``indices`` (ascending); trails start at the first of them."""
-    layout = layout or make_layout(walk.world, size, slices=walk.explain is not None)
+    layout = layout or _walk_layout(walk, size)
     first = None
     for i in indices:
         first = i if first is None else first
         yield draw_frame(layout, frame_state(walk, i, trail_from=first))
+
+
+def _walk_layout(walk: Walk, size: tuple[int, int]) -> Layout:
+    return make_layout(walk.world, size, slices=walk.explain is not None, users=walk.users,
+                       user=walk.user)
 
 
 def real_time_fps(world: World, stride: int = 1) -> float:
@@ -676,8 +839,9 @@ def render_walk(walk: Walk, out: str | Path, *, start_frame: int = 0, frames: in
     rows = frame_indices(walk.n_frames, start_frame=start_frame, frames=frames, stride=stride)
     fps = real_time_fps(walk.world, stride) if fps is None else fps
     gif.frame_duration_ms(fps)
-    layout = make_layout(walk.world, size, slices=walk.explain is not None)
-    gif.write_animation(out, iter_frames(walk, rows, layout=layout), fps, palette=PALETTE)
+    layout = _walk_layout(walk, size)
+    palette = PALETTE if walk.users > 1 else _ONE_USER_PALETTE
+    gif.write_animation(out, iter_frames(walk, rows, layout=layout), fps, palette=palette)
     started = walk.result.trace[rows.start:rows[-1] + 1, _COL["reset_started"]]
     return RenderInfo(path=out, frames=len(rows), width_px=layout.width_px,
                       height_px=layout.height_px, fps=float(fps), first_frame=rows.start,
