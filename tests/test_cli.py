@@ -106,11 +106,29 @@ def test_bench_prints_every_row(capsys):
     from walker.cli import main
 
     assert main(["bench", "--controllers", "none", "--paths", "1", "--slots", "1",
-                 "--repeats", "1", "--memory-paths", "2", "--paper-paths", "0"]) == 0
+                 "--repeats", "1", "--memory-paths", "2", "--paper-paths", "0", "--users", "2",
+                 "--waypoints", "2"]) == 0
     out = capsys.readouterr().out
     for row in ("none frames/s, exp1, one core", "visibility polygon, exp1 physical room",
-                "visibility polygon, exp2 virtual room (46 edges)", "memory growth"):
+                "visibility polygon, exp2 virtual room (46 edges)", "memory growth",
+                "none user-frames/s with 2 users, exp2 physical room"):
         assert row in out
+
+
+def test_bench_users_rows(capsys):
+    from walker.cli import main
+
+    assert main(["bench", "--rows", "users", "--controllers", "arc", "--users", "1,2",
+                 "--waypoints", "3", "--paths", "2", "--slots", "2", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    lines = [ln for ln in out.splitlines() if "user-frames/s" in ln]
+    assert len(lines) == 2, out
+    assert "arc user-frames/s with 1 user, exp2 physical room" in lines[0]
+    assert "arc user-frames/s with 2 users, exp2 physical room" in lines[1]
+    assert "2 trials × 2, 3-waypoint paths; 2 trials in lockstep (4 user slots)" in lines[1]
+    assert "frames/s, exp1" not in out and "visibility" not in out and "memory" not in out
+    assert main(["bench", "--rows", "users,speed"]) == 2
+    assert "expected some of frames,visibility,memory,paper,users" in capsys.readouterr().err
 
 
 def test_reset_params_and_hull_check_reach_the_simulation(tmp_path, capsys):

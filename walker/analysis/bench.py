@@ -1,4 +1,5 @@
-"""Benchmarks behind ``walker bench``: frames per second of the whole loop, µs per visibility query.
+"""Benchmarks behind ``walker bench``: frames per second of the whole loop, µs per visibility query,
+user-frames per second with several users in one room.
 
 Timing is measured here and in ``scripts/``, never asserted in tests. Every figure is the median of
 ``repeats`` runs in this one process (one core), after a warm-up that compiles the kernels.
@@ -6,11 +7,13 @@ Timing is measured here and in ``scripts/``, never asserted in tests. Every figu
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import statistics
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 from numba import njit
@@ -18,10 +21,20 @@ from numba import njit
 from walker.geometry.visibility import visibility_kernel_ws
 from walker.paths import sample_point, trial_streams
 from walker.resets import make_reset_policy
-from walker.simulation.sim import BatchSimulation
+from walker.simulation.sim import BatchSimulation, SimOptions
 from walker.world import World
 
-__all__ = ["BenchRow", "bench_frames", "bench_visibility", "run_benchmarks", "format_rows"]
+__all__ = ["BenchRow", "ROWS", "USERS", "USERS_CONTROLLERS", "bench_frames", "bench_users",
+           "bench_visibility", "run_benchmarks", "format_rows"]
+
+ROWS = ("frames", "visibility", "memory", "paper", "users")
+"""The groups of rows of ``walker bench`` (``--rows``)."""
+
+USERS = (1, 2, 4, 8)
+"""Numbers of users of the user-frames/s rows."""
+
+USERS_CONTROLLERS = ("vispoly", "arc")
+"""Controllers of the user-frames/s rows."""
 
 @dataclass(frozen=True, slots=True)
 class BenchRow:
@@ -64,6 +77,46 @@ def bench_frames(world: World, controller: str, *, paths: int = 16, slots: int =
     once(1)  # warm-up: compile
     runs = [once(paths) for _ in range(repeats)]
     return statistics.median(r[0] for r in runs), runs[0][1]
+
+
+def with_waypoints(world: World, waypoints: int | None) -> World:
+    """``world`` with paths of ``waypoints`` waypoints (None: unchanged; waypoint paths only)."""
+    if waypoints is None:
+        return world
+    if world.path.model != "waypoints":
+        raise ValueError(f"{world.label}: waypoints apply to the 'waypoints' path model, not "
+                         f"{world.path.model!r}")
+    params = MappingProxyType({**world.path.params, "waypoints": int(waypoints)})
+    return dataclasses.replace(world, path=dataclasses.replace(world.path, params=params))
+
+
+def bench_users(world: World, controller: str, users: int, *, paths: int = 16, slots: int = 16,
+                repeats: int = 3, seed: int = 0) -> tuple[float, int, int]:
+    """Median user-frames/s of ``paths`` trials of ``users`` users each (docs/model.md#users).
+
+    User-frames are the frames summed over the users of every trial (a user who has finished
+    adds no more). ``slots`` trials run in lockstep, as in :func:`bench_frames`, so a batch has
+    ``slots × users`` user slots. Path generation is excluded. Returns ``(user_frames_per_s,
+    user_frames, trials_in_lockstep)``.
+    """
+    from walker.controllers import make_controller
+
+    lockstep = min(slots, paths)
+
+    def once(w: World, n_paths: int) -> tuple[float, int]:
+        ctrl = make_controller(controller)
+        sim = BatchSimulation(w, ctrl, make_reset_policy(ctrl.default_reset), seed=seed,
+                              n_slots=min(lockstep, n_paths), options=SimOptions(users=users))
+        frames = 0
+        gen = sim.run(range(n_paths))
+        t0 = time.perf_counter()
+        for r in gen:
+            frames += r.frames
+        return frames / (time.perf_counter() - t0 - _generation_time(sim)), frames
+
+    once(with_waypoints(world, 2) if world.path.model == "waypoints" else world, 1)  # compile
+    runs = [once(world, paths) for _ in range(repeats)]
+    return statistics.median(r[0] for r in runs), runs[0][1], lockstep
 
 
 def _generation_time(sim: BatchSimulation) -> float:
@@ -151,41 +204,70 @@ def bench_paper(paths: int, workers: int = 2) -> float:
 
 def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
                    slots: int = 16, repeats: int = 3, memory_paths: int = 128,
-                   paper_paths: int = 10) -> list[BenchRow]:
-    """Every row of ``walker bench``'s speed table (``paper_paths=0`` skips the whole-paper row)."""
+                   paper_paths: int = 10, rows: Sequence[str] | None = None,
+                   users: Sequence[int] = USERS, users_controllers: Sequence[str] | None = None,
+                   waypoints: int | None = None) -> list[BenchRow]:
+    """The rows of ``walker bench``'s speed table: the groups ``rows`` of :data:`ROWS` (default:
+    all; ``paper_paths=0`` skips the whole-paper row too).
+
+    The ``users`` group has one row per controller of ``users_controllers`` (default:
+    :data:`USERS_CONTROLLERS`, or ``controllers`` if given) per number of users in ``users``:
+    user-frames/s of ``paths`` trials in the Exp 2 room, ``slots`` of them in lockstep
+    (:func:`bench_users`); ``waypoints`` shortens their paths (default: the world's).
+    """
     from walker.controllers import CONTROLLERS
 
+    wanted = set(ROWS if rows is None else rows)
+    unknown = wanted - set(ROWS)
+    if unknown:
+        raise ValueError(f"unknown bench rows {sorted(unknown)}; expected some of {', '.join(ROWS)}")
     targets = {"vispoly": "≥ 27,000", "arc": "≥ 62,000", "apf": "≥ 62,000", "s2c": "≥ 62,000"}
     exp1 = _world("exp1")
-    rows = []
+    out = []
     names = controllers or [c for c in ("vispoly", "arc", "apf", "s2c", "none") if c in CONTROLLERS]
-    for name in names:
-        fps, frames = bench_frames(exp1, name, paths=paths, slots=slots, repeats=repeats)
-        rows.append(BenchRow(f"{name} frames/s, exp1, one core", fps, "frames/s",
-                             targets.get(name, ""), f"{frames} frames, {paths} paths, {slots} slots"))
+    if "frames" in wanted:
+        for name in names:
+            fps, frames = bench_frames(exp1, name, paths=paths, slots=slots, repeats=repeats)
+            out.append(BenchRow(f"{name} frames/s, exp1, one core", fps, "frames/s",
+                                targets.get(name, ""),
+                                f"{frames} frames, {paths} paths, {slots} slots"))
     try:
         import walker.geometry.visibility  # noqa: F401
     except ImportError:
-        return rows
+        return out
     exp2 = _world("exp2")
-    for world, which, label, target in (
-        (exp1, "physical", "exp1 physical room (20 edges)", "≤ 10"),
-        (exp1, "virtual", "exp1 virtual room (28 edges)", ""),
-        (exp2, "virtual", "exp2 virtual room (46 edges)", "≤ 25"),
-    ):
-        api, kernel = bench_visibility(world, which)
-        rows.append(BenchRow(f"visibility polygon, {label}", api, "µs/query", target,
-                             f"public API; compiled loop {kernel:.2f} µs/query"))
-    first, last, frames = bench_memory(exp1, paths=memory_paths, slots=slots)
-    rows.append(BenchRow(f"memory growth, {memory_paths}-path arc run", last - first, "MB",
-                         "flat", f"RSS {first:.1f} MB after {slots} paths, {last:.1f} MB after "
-                                 f"{memory_paths} ({frames} frames)"))
-    if paper_paths:
+    if "visibility" in wanted:
+        for world, which, label, target in (
+            (exp1, "physical", "exp1 physical room (20 edges)", "≤ 10"),
+            (exp1, "virtual", "exp1 virtual room (28 edges)", ""),
+            (exp2, "virtual", "exp2 virtual room (46 edges)", "≤ 25"),
+        ):
+            api, kernel = bench_visibility(world, which)
+            out.append(BenchRow(f"visibility polygon, {label}", api, "µs/query", target,
+                                f"public API; compiled loop {kernel:.2f} µs/query"))
+    if "memory" in wanted:
+        first, last, frames = bench_memory(exp1, paths=memory_paths, slots=slots)
+        out.append(BenchRow(f"memory growth, {memory_paths}-path arc run", last - first, "MB",
+                            "flat", f"RSS {first:.1f} MB after {slots} paths, {last:.1f} MB "
+                                    f"after {memory_paths} ({frames} frames)"))
+    if "users" in wanted:
+        world = with_waypoints(exp2, waypoints)
+        legs = "" if waypoints is None else f", {waypoints}-waypoint paths"
+        for name in users_controllers or controllers or USERS_CONTROLLERS:
+            for n in users:
+                fps, frames, lockstep = bench_users(world, name, n, paths=paths, slots=slots,
+                                                    repeats=repeats)
+                out.append(BenchRow(
+                    f"{name} user-frames/s with {n} user{'s' if n > 1 else ''}, exp2 physical "
+                    "room, one core", fps, "user-frames/s", "",
+                    f"{frames} user-frames, {paths} trials × {n}{legs}; {lockstep} trials in "
+                    f"lockstep ({lockstep * n} user slots)"))
+    if "paper" in wanted and paper_paths:
         wall = bench_paper(paper_paths)
-        rows.append(BenchRow(f"walker paper --paths {paper_paths}, 2 workers", wall / 60, "min",
-                             "≤ 10 (100 paths)", f"{wall:.0f} s wall, 4 experiments × 4 "
-                                                 "controllers"))
-    return rows
+        out.append(BenchRow(f"walker paper --paths {paper_paths}, 2 workers", wall / 60, "min",
+                            "≤ 10 (100 paths)", f"{wall:.0f} s wall, 4 experiments × 4 "
+                                                "controllers"))
+    return out
 
 
 def format_rows(rows: Sequence[BenchRow]) -> str:

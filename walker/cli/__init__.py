@@ -23,6 +23,7 @@ from walker.cli.args import (
     _Parser,
     _positive_int,
     _seed,
+    _users,
     _world_file,
     add_execution_options,
     add_trial_options,
@@ -114,7 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="speed: frames/s, µs per visibility query, memory",
                        description="Measure frames/s per controller, µs per visibility polygon, "
-                       "memory growth over many paths and the time of 'walker paper'.")
+                       "memory growth over many paths, the time of 'walker paper' and "
+                       "user-frames/s with several users in the Exp 2 room.")
     p._sub = "bench"
     p.add_argument("--paths", type=_positive_int, default=16, metavar="N",
                    help="paths of each frames/s run (default: %(default)s)")
@@ -125,15 +127,34 @@ def build_parser() -> argparse.ArgumentParser:
                    help="repetitions of each timing; the best is reported (default: "
                         "%(default)s)")
     p.add_argument("--controllers", default=None, metavar="A,B,...",
-                   help="comma-separated (default: every bundled controller)")
+                   help="comma-separated (default: every bundled controller; vispoly,arc in "
+                        "the users rows)")
     p.add_argument("--memory-paths", type=_positive_int, default=128, metavar="N",
                    help="paths of the memory-growth run (default: %(default)s)")
     p.add_argument("--paper-paths", type=int, default=10, metavar="N",
                    help="paths of the timed 'walker paper' run; 0 skips it (default: "
                         "%(default)s; the paper uses 100)")
+    p.add_argument("--rows", type=_bench_rows, default=None, metavar="GROUP,...",
+                   help="run only these groups of rows: frames, visibility, memory, paper, "
+                        "users (default: all)")
+    p.add_argument("--users", type=_users, default=(1, 2, 4, 8), metavar="N,N,...",
+                   help="numbers of users of the user-frames/s rows (default: 1,2,4,8)")
+    p.add_argument("--waypoints", type=_positive_int, default=None, metavar="N",
+                   help="waypoints per path in the user-frames/s rows (default: the world's, "
+                        "100)")
 
     pictures.add_parsers(sub)
     return parser
+
+
+def _bench_rows(text: str) -> tuple[str, ...]:
+    from walker.analysis.bench import ROWS
+
+    groups = tuple(g.strip() for g in text.split(",") if g.strip())
+    bad = [g for g in groups if g not in ROWS]
+    if not groups or bad:
+        raise argparse.ArgumentTypeError(f"expected some of {','.join(ROWS)}, got {text!r}")
+    return groups
 
 
 # --- commands ----------------------------------------------------------------------------------
@@ -309,7 +330,8 @@ def _cmd_bench(args) -> int:
     names = args.controllers.split(",") if args.controllers else None
     rows = run_benchmarks(controllers=names, paths=args.paths, slots=args.slots,
                           repeats=args.repeats, memory_paths=args.memory_paths,
-                          paper_paths=args.paper_paths)
+                          paper_paths=args.paper_paths, rows=args.rows, users=args.users,
+                          waypoints=args.waypoints)
     print(format_rows(rows))
     return 0
 
