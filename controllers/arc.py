@@ -8,10 +8,11 @@ for the whole batch is one compiled kernel, :func:`arc_kernel`.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
 from walker.defaults import (
@@ -22,7 +23,7 @@ from walker.defaults import (
     MIN_TRANSLATION_GAIN,
 )
 from walker.geometry import ray_cast
-from walker.observation import Gains, Observation
+from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.world import World
 
@@ -119,6 +120,36 @@ def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, prm
         g_rot[b] = rot
         g_trans[b] = trans
         g_curv[b] = curv
+
+
+class ARCState(NamedTuple):
+    """:func:`arc_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
+
+    decide: np.ndarray
+    first_frame: np.ndarray
+    phys: np.ndarray
+    virt: np.ndarray
+    delta: np.ndarray
+    psegs: np.ndarray
+    pn: int
+    vsegs: np.ndarray
+    vn: int
+    prm: np.ndarray
+    working: bool
+    prev_loss: np.ndarray
+    prev_gain: np.ndarray
+    g_rot: np.ndarray
+    g_trans: np.ndarray
+    g_curv: np.ndarray
+
+
+@overload(compiled_decide)
+def _compiled_decide(state):
+    if isinstance(state, types.BaseNamedTuple) and state.instance_class is ARCState:
+        def impl(state):
+            arc_kernel(*state)
+        return impl
+    return None
 
 
 class ARC(BaseController):
@@ -226,14 +257,19 @@ class ARC(BaseController):
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
+        arc_kernel(*self.compiled_state(obs))
+        return self.gains
+
+    def compiled_state(self, obs: Observation) -> ARCState:
+        """:func:`arc_kernel`'s arguments over ``obs`` (see
+        :func:`walker.observation.compiled_decide`)."""
         if obs.n_slots != self.prev_loss_m.shape[0]:
             raise ValueError(
                 f"controller {self.name!r} is bound to {self.prev_loss_m.shape[0]} slots, "
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
         p, v, g = obs.physical, obs.virtual, self.gains
-        arc_kernel(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
-                   obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, self._prm,
-                   self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
-                   g.translation, g.curvature_rad_per_s)
-        return g
+        return ARCState(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
+                        obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, self._prm,
+                        self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
+                        g.translation, g.curvature_rad_per_s)

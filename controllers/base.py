@@ -78,6 +78,12 @@ class BaseController(ABC):
     def start_trial(self, slot: int) -> None:
         return None
 
+    def compiled_state(self, obs: Observation) -> tuple | None:
+        """The state for :func:`walker.observation.compiled_decide` over ``obs`` (its arrays are
+        refreshed in place, so the state is built once per simulation), or ``None``: the
+        controller is called through :meth:`decide` every frame (the default)."""
+        return None
+
     @abstractmethod
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (returns the reused ``self.gains``)."""

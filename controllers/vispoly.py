@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
 from walker.defaults import (
@@ -35,7 +36,7 @@ from walker.geometry.visibility import (
     visibility_kernel_ws,
     visibility_workspace,
 )
-from walker.observation import Gains, Observation
+from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.types import Pose
 from walker.world import World
@@ -150,6 +151,43 @@ def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, pr
         g_curv[b] = res[_R_CURV]
 
 
+class VisPolyState(NamedTuple):
+    """:func:`vispoly_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
+
+    decide: np.ndarray
+    phys: np.ndarray
+    virt: np.ndarray
+    delta: np.ndarray
+    psegs: np.ndarray
+    pn: int
+    pns: int
+    vsegs: np.ndarray
+    vn: int
+    vns: int
+    prm: np.ndarray
+    pfw: np.ndarray
+    piw: np.ndarray
+    pring: np.ndarray
+    prows: np.ndarray
+    vfw: np.ndarray
+    viw: np.ndarray
+    vring: np.ndarray
+    vrows: np.ndarray
+    res: np.ndarray
+    g_rot: np.ndarray
+    g_trans: np.ndarray
+    g_curv: np.ndarray
+
+
+@overload(compiled_decide)
+def _compiled_decide(state):
+    if isinstance(state, types.BaseNamedTuple) and state.instance_class is VisPolyState:
+        def impl(state):
+            vispoly_kernel(*state)
+        return impl
+    return None
+
+
 class _Scratch:
     """Per-environment buffers of the kernel, sized once for the worst case (no per-frame alloc)."""
 
@@ -246,16 +284,21 @@ class VisPoly(BaseController):
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
+        vispoly_kernel(*self.compiled_state(obs))
+        return self.gains
+
+    def compiled_state(self, obs: Observation) -> VisPolyState:
+        """:func:`vispoly_kernel`'s arguments over ``obs`` (see
+        :func:`walker.observation.compiled_decide`)."""
         if self._scratch is None or obs.n_slots != self.gains.rotation.shape[0]:
             raise ValueError(f"controller {self.name!r} is not bound to this observation's "
                              f"{obs.n_slots} slots; call bind(world, n_slots) first")
         p, v, g = obs.physical, obs.virtual, self.gains
         sp, sv = self._scratch
-        vispoly_kernel(obs.decide, obs.physical_pose, obs.virtual_pose, obs.virtual_delta,
-                       p.segs, p.n_segs, p.n_static_segs, v.segs, v.n_segs, v.n_static_segs,
-                       self._prm, sp.fw, sp.iw, sp.ring, sp.rows, sv.fw, sv.iw, sv.ring, sv.rows,
-                       self._res, g.rotation, g.translation, g.curvature_rad_per_s)
-        return g
+        return VisPolyState(obs.decide, obs.physical_pose, obs.virtual_pose, obs.virtual_delta,
+                            p.segs, p.n_segs, p.n_static_segs, v.segs, v.n_segs, v.n_static_segs,
+                            self._prm, sp.fw, sp.iw, sp.ring, sp.rows, sv.fw, sv.iw, sv.ring,
+                            sv.rows, self._res, g.rotation, g.translation, g.curvature_rad_per_s)
 
 
 def packed_params(p) -> np.ndarray:

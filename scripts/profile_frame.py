@@ -1,10 +1,12 @@
 """Per-frame cost breakdown of the simulation loop: where the microseconds go.
 
-Wraps each stage of ``BatchSimulation.step`` (the frame kernels of ``walker.simulation.frame``, the
-controller, the two pymunk spaces, contact decoding, reset start) with a timer and runs full
-trials of Experiment 1 in one process. Prints µs per batch frame and per trial frame for each
-stage, and the share of the loop. Timers add ~0.3 µs per call, so the "other" row (Python glue in
-``step``) is slightly inflated.
+Wraps each stage of ``BatchSimulation.advance`` with a timer and runs full trials of Experiment 1
+in one process: in the fused loop (the default) the compiled frames (``walker.simulation.fused``:
+frame kernels and controller together), the two pymunk spaces, contact decoding, the reset policy
+and reset start; with ``--per-frame`` (``SimOptions(fused=False)``) each kernel of
+``walker.simulation.frame`` and the controller of ``BatchSimulation.step`` separately. Prints µs
+per batch frame and per trial frame for each stage, and the share of the loop. Timers add ~0.3 µs
+per call, so the "other" row (Python glue) is slightly inflated.
 
     python scripts/profile_frame.py --controller vispoly --paths 16 --slots 16
 """
@@ -20,6 +22,7 @@ from walker.controllers import make_controller
 from walker.files.worldfile import load_world
 from walker.resets import make_reset_policy
 from walker.simulation import frame as K
+from walker.simulation import fused as F
 from walker.simulation import sim as S
 from walker.simulation.physics import BatchSpace
 
@@ -32,7 +35,10 @@ def main() -> None:
     ap.add_argument("--world", default=str(WORLDS / "exp1.yaml"))
     ap.add_argument("--paths", type=int, default=16)
     ap.add_argument("--slots", type=int, default=16)
+    ap.add_argument("--per-frame", action="store_true",
+                    help="the frame-by-frame loop (BatchSimulation.step) instead of the fused one")
     args = ap.parse_args()
+    options = S.SimOptions(fused=not args.per_frame)
 
     world = load_world(args.world)
     ctrl = make_controller(args.controller)
@@ -48,39 +54,42 @@ def main() -> None:
                 totals[name] += time.perf_counter() - t0
         return wrapper
 
-    sim = S.BatchSimulation(world, ctrl, policy, seed=0, n_slots=args.slots)
+    sim = S.BatchSimulation(world, ctrl, policy, seed=0, n_slots=args.slots, options=options)
     list(sim.run(range(2)))  # compile and warm up
     trials = [S.generate_trial(world, 0, i) for i in range(args.paths)]
     for name in ("prepare_frame", "advance_moving", "place_moving", "apply_motion",
                  "finish_frame", "start_resets"):
         setattr(S.K, name, timed(name, getattr(K, name)))
+    S.F.run_frames = timed("fused frames (compiled)", F.run_frames)
     ctrl.decide = timed(f"controller ({args.controller})", ctrl.decide)
     policy.directions = timed("reset policy", policy.directions)
     BatchSpace.step = timed("pymunk spaces (set, step)", BatchSpace.step)
     BatchSpace.contacts = timed("pymunk contacts (get, decode)", BatchSpace.contacts)
-    step = S.BatchSimulation.step
+    advance = S.BatchSimulation.advance
     calls = 0
+    advances = 0
 
     def counted(self):
-        nonlocal calls
-        calls += 1
+        nonlocal calls, advances
         t0 = time.perf_counter()
-        step(self)
+        calls += advance(self)
+        advances += 1
         totals["step (all)"] += time.perf_counter() - t0
 
-    S.BatchSimulation.step = counted
-    sim = S.BatchSimulation(world, ctrl, policy, seed=0, n_slots=args.slots)
+    S.BatchSimulation.advance = counted
+    sim = S.BatchSimulation(world, ctrl, policy, seed=0, n_slots=args.slots, options=options)
     t0 = time.perf_counter()
     frames = sum(r.frames for r in sim.run_trials(trials))
     wall = time.perf_counter() - t0
     loop = totals.pop("step (all)")
+    loop_kind = "per-frame loop" if args.per_frame else f"fused loop, {advances} advance calls"
     print(f"{args.controller} on {Path(args.world).stem}: {frames} trial frames, {calls} batch "
-          f"frames ({args.slots} slots), {frames / wall:,.0f} frames/s overall")
+          f"frames ({args.slots} slots, {loop_kind}), {frames / wall:,.0f} frames/s overall")
     print(f"{'stage':<34} {'µs/batch frame':>15} {'µs/trial frame':>15} {'share':>7}")
     for name, t in sorted(totals.items(), key=lambda kv: -kv[1]):
         print(f"{name:<34} {1e6 * t / calls:15.2f} {1e6 * t / frames:15.3f} {t / loop:7.1%}")
     other = loop - sum(totals.values())
-    print(f"{'other (Python glue in step)':<34} {1e6 * other / calls:15.2f} "
+    print(f"{'other (Python glue)':<34} {1e6 * other / calls:15.2f} "
           f"{1e6 * other / frames:15.3f} {other / loop:7.1%}")
     rest = wall - loop
     print(f"{'outside step (trial set-up, results)':<34} {1e6 * rest / calls:15.2f} "

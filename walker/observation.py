@@ -14,7 +14,7 @@ import numpy as np
 from walker.types import UserSpec
 from walker.world import Environment
 
-__all__ = ["EnvView", "Observation", "Gains", "readonly_view"]
+__all__ = ["EnvView", "Observation", "Gains", "readonly_view", "compiled_decide"]
 
 
 def readonly_view(a: np.ndarray) -> np.ndarray:
@@ -193,3 +193,17 @@ class Gains:
         self.rotation.fill(1.0)
         self.translation.fill(1.0)
         self.curvature_rad_per_s.fill(0.0)
+
+
+def compiled_decide(state) -> None:
+    """A controller's decision for one frame, called from compiled code (docs/model.md#frame-loop).
+
+    The simulation's fused frame loop (:mod:`walker.simulation.fused`) runs many frames per call
+    into compiled code; it calls ``compiled_decide(state)`` where the Python loop would call
+    ``controller.decide(obs)``. ``state`` is what the controller's ``compiled_state(obs)`` returned:
+    a ``typing.NamedTuple`` of its own class holding the observation's arrays, the controller's
+    scratch, memory and gain buffers. Each controller that offers the fast path registers a
+    ``numba.extending.overload`` of this function for its state class, which writes the same gains
+    ``decide`` would. Called from Python, it is not implemented.
+    """
+    raise NotImplementedError("compiled_decide runs in compiled code only")

@@ -46,6 +46,9 @@ __all__ = [
     "finish_frame",
     "start_resets",
     "record_metrics",
+    "trigger_armed",
+    "would_trigger",
+    "hold_path_synced",
     "METRIC_SLOTS",
     "TRACE_COLUMNS",
 ]
@@ -239,6 +242,27 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, r
 
 
 @njit(cache=True)
+def trigger_armed(mode, post_dyn, flag):
+    """Whether a buffer contact can flag a reset this frame (docs/model.md#facing): not while
+    resetting, in the frames after a reset at a moving obstacle, or with a reset already flagged."""
+    return mode != MODE_RESET and post_dyn == 0 and not flag
+
+
+@njit(cache=True)
+def would_trigger(x, y, heading, segs, seg_obj, obj_kind, n_segs, trigger_m, corner_normal):
+    """The reset trigger's geometric test at ``(x, y)`` (docs/model.md#facing): the nearest
+    physical object is within ``trigger_m`` and the user heads into its nearest edge (heading·n <
+    0), or the object moves (a moving obstacle or another user). :func:`finish_frame` applies it
+    when the buffer touches geometry; it depends on nothing pymunk knows."""
+    obj, s, dist = nearest_object(x, y, segs, seg_obj, n_segs)
+    if obj >= 0 and dist <= trigger_m:
+        nx, ny = facing_normal(x, y, segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3], corner_normal)
+        facing = math.cos(heading) * nx + math.sin(heading) * ny < 0.0
+        return facing or obj_kind[obj] >= _MOVING  # a moving obstacle or another user
+    return False
+
+
+@njit(cache=True)
 def finish_frame(
     live, mode, flag, post_dyn, cursor, n_entries, q_pos, q_len, from_path, entry, prev,
     phys, virt, old_phys, old_virt, touch, body, corner_normal, radius_m, segs, seg_obj, obj_kind,
@@ -335,14 +359,9 @@ def finish_frame(
         if (flagged_before or bad) and mode[b] != MODE_RESET:
             start[b] = True
             flag[b] = False
-        elif touch[b] and mode[b] != MODE_RESET and post_dyn[b] == 0 and not flag[b]:
-            obj, s, dist = nearest_object(fx, fy, segs[b], seg_obj, n_segs)
-            if obj >= 0 and dist <= trigger_m:
-                nx, ny = facing_normal(fx, fy, segs[b, s, 0], segs[b, s, 1], segs[b, s, 2],
-                                       segs[b, s, 3], corner_normal)
-                facing = math.cos(phys[b, 2]) * nx + math.sin(phys[b, 2]) * ny < 0.0
-                if facing or obj_kind[obj] >= _MOVING:  # a moving obstacle or another user
-                    flag[b] = True
+        elif touch[b] and trigger_armed(mode[b], post_dyn[b], flag[b]) and would_trigger(
+                fx, fy, phys[b, 2], segs[b], seg_obj, obj_kind, n_segs, trigger_m, corner_normal):
+            flag[b] = True
         if mode[b] == MODE_RESET:
             reset_frames[b] += 1
         done[b] = (not start[b] and q_pos[b] >= q_len[b] and cursor[b] >= n_entries[b])
@@ -468,3 +487,26 @@ def record_metrics(live, decide, accepted, delta, g_rot, g_trans, curv, phys, cl
             acc[b, M_SUM_CURV] += abs(k)
             acc[b, M_MIN_CURV] = min(acc[b, M_MIN_CURV], k)
             acc[b, M_MAX_CURV] = max(acc[b, M_MAX_CURV], k)
+
+
+@njit(cache=True)
+def hold_path_synced(back, cursor, sync, track_len, tracks, centres):
+    """Put the path-synchronised (SYNC_PATH) obstacles of the slots with ``back[b]`` (an undone
+    step) where their tracks say after the consumed entries; True if there are any such obstacles
+    (their polygons then need :func:`place_moving` for those slots; docs/model.md#orca)."""
+    any_synced = False
+    for k in range(sync.shape[0]):
+        if sync[k] == SYNC_PATH:
+            any_synced = True
+    if not any_synced:
+        return False
+    for b in range(back.shape[0]):
+        if not back[b]:
+            continue
+        for k in range(sync.shape[0]):
+            if sync[k] != SYNC_PATH:
+                continue
+            c = min(cursor[b], track_len[b, k] - 1)
+            centres[b, k, 0] = tracks[b, k, c, 0]
+            centres[b, k, 1] = tracks[b, k, c, 1]
+    return True

@@ -37,6 +37,7 @@ from walker.paths import TrialPath, generate_group, generate_trial
 from walker.resets.base import ResetPolicy
 from walker.resets.escape import escape_directions, escape_lookahead_m, escape_margin_rad
 from walker.simulation import frame as K
+from walker.simulation import fused as F
 from walker.simulation.physics import BatchSpace
 from walker.types import SimulationRules
 from walker.world import Environment, ObjectKind, World
@@ -49,6 +50,8 @@ __all__ = ["TrialResult", "SimOptions", "BatchSimulation", "RESULT_FIELDS", "MET
 PARKING_DISTANCE_M = 1000.0
 """A user who has finished their path leaves the room: their body waits this far beyond the
 physical room's bounding box until the trial ends (docs/model.md#users)."""
+_FUSED_MAX_FRAMES = 100_000
+"""Frames per call into the fused loop at most (an event or a contact usually comes first)."""
 _CAUSE = {ObjectKind.WALL: 0, ObjectKind.OBSTACLE: 0, ObjectKind.MOVING: 1, ObjectKind.USER: 2}
 
 METRIC_FIELDS = (
@@ -142,6 +145,10 @@ class SimOptions:
     """Record a per-frame trace of every trial."""
     users: int | None = None
     """Users per trial, overriding the world file's ``user.count`` (``None``: the world's)."""
+    fused: bool = True
+    """Run frames in the fused compiled loop (:mod:`walker.simulation.fused`) when the controller
+    offers a compiled decision and nothing is traced; ``False`` runs :meth:`BatchSimulation.step`
+    frame by frame. The results are the same either way."""
 
     def rules_for(self, world: World) -> SimulationRules:
         """The rules a trial of ``world`` runs under (the world's, unless forced here)."""
@@ -338,6 +345,86 @@ class BatchSimulation:
             others_pose=readonly_view(self.others_pose),
             others_present=readonly_view(self.others_present),
         )
+        self._fused = self._fused_setup() if self.options.fused and not self.options.trace else None
+
+    def _fused_setup(self) -> tuple | None:
+        """The arguments of :func:`walker.simulation.fused.run_frames` that never change, or
+        ``None`` if the controller has no compiled decision."""
+        cstate = self.controller.compiled_state(self.obs)
+        if cstate is None:
+            return None
+        B, g = self.n_slots, self.controller.gains
+        z = np.zeros
+        slots = F.SlotArrays(**{f: getattr(self, f) for f in F.SlotArrays._fields if hasattr(self, f)},
+                             g_rot=g.rotation, g_trans=g.translation, g_curv=g.curvature_rad_per_s,
+                             touch=z(B, dtype=np.bool_), overlap=z(B, dtype=np.bool_),
+                             need_p=z(B, dtype=np.bool_), need_v=z(B, dtype=np.bool_),
+                             undone_before=z(B, dtype=np.int64), accepted=z(B, dtype=np.bool_))
+
+        def moving(m: _Moving) -> F.MovingArrays:
+            env = m.env
+            return F.MovingArrays(
+                k=m.k, sync=m.sync, loop=m.loop, track_len=m.track_len, idx=m.idx, pause=m.pause,
+                still=m.still, cool=m.cool, centres=m.centres, old_centres=m.old_centres,
+                radii=np.ascontiguousarray(env.moving_radii, dtype=np.float64),
+                sides=np.ascontiguousarray(env.moving_sides, dtype=np.int64), segs=m.segs,
+                ring_xy=m.ring_xy, n_static_segs=int(env.n_static_segs),
+                ring_static=int(env.ring_off[env.n_static_rings]))
+
+        env, user, rules = self.world.physical, self.world.user, self.rules
+        consts = F.FrameConstants(
+            dt=float(self.dt), max_still=int(self._max_still), walk_after=int(self._walk_after),
+            body=bool(rules.body), corner_normal=bool(rules.corner_normal),
+            radius_m=float(user.radius_m), trigger_m=float(user.trigger_distance_m),
+            cx=float(self._center[0]), cy=float(self._center[1]), park_x=float(self.park[0]),
+            park_y=float(self.park[1]), first_body=int(self.first_body), users=int(self.users),
+            seg_obj=env.seg_obj, obj_kind=env.obj_kind, ring_off=env.ring_off,
+            n_segs=int(env.n_segs), n_rings=int(env.n_rings),
+            n_static_segs=int(env.n_static_segs), solid_segs=int(self._solid_segs),
+            solid_rings=int(self._solid_rings), v_n_segs=int(self.world.virtual.n_segs),
+            # one frame's walk as the margin: far more than the rounding between the pose and
+            # pymunk's body position
+            v_contact_m=float(user.radius_m + user.step_m))
+        return cstate, slots, moving(self.pm), moving(self.vm), consts
+
+    def advance(self) -> int:
+        """Advance every live slot by one frame or more, stopping after the first frame in which
+        a reset starts or a trial ends; the number of frames. Each frame is :meth:`step`'s: in
+        the fused loop when it applies (:attr:`SimOptions.fused`), else by :meth:`step`."""
+        if self._fused is None:
+            self.step()
+            return 1
+        cstate, slots, pm, vm, consts = self._fused
+        resume = False
+        total = 0
+        while True:
+            code, n = F.run_frames(cstate, slots, self.entries, pm, self.pm.tracks, vm,
+                                   self.vm.tracks, consts, resume, _FUSED_MAX_FRAMES)
+            total += n
+            if code != F.NEED_PHYSICS:
+                break
+            self._physics_for(slots)
+            resume = True
+        self._after_frame()
+        return total
+
+    def _physics_for(self, slots: F.SlotArrays) -> None:
+        """Step the pymunk spaces the fused loop asks for, as :meth:`step` does, and hand their
+        contacts back (a space not stepped reports none: none can matter, see
+        :mod:`walker.simulation.fused`)."""
+        pm, vm = self.pm, self.vm
+        if slots.need_p.any():
+            self.phys_space.step(self.old_phys[:, :2], self.phys[:, :2], self.dt,
+                                 pm.old_centres, pm.centres)
+            slots.touch[:] = self.phys_space.contacts()[0]
+        else:
+            slots.touch[:] = False
+        if slots.need_v.any():
+            self.virt_space.step(self.old_virt[:, :2], self.virt[:, :2], self.dt,
+                                 vm.old_centres, vm.centres)
+            slots.overlap[:] = self.virt_space.contacts()[1]
+        else:
+            slots.overlap[:] = False
 
     # --- trials in and out -----------------------------------------------------------------------
     def _load(self, b: int, trial: TrialPath) -> None:
@@ -458,7 +545,7 @@ class BatchSimulation:
             self._load_next(g, pending)
         while self.live.any():
             t0 = time.perf_counter()
-            self.step()
+            self.advance()
             live = np.flatnonzero(self.live)
             self.wall[live] += (time.perf_counter() - t0) / len(live)
             finished = np.flatnonzero(self.done & self.live)
@@ -559,6 +646,12 @@ class BatchSimulation:
             back = np.flatnonzero(self.undone != undone_before)
             if len(back):
                 self._hold_path_synced(back)
+        self._after_frame()
+        if self.options.trace:
+            self._record(gains)
+
+    def _after_frame(self) -> None:
+        """The end of a frame: resets that start now, the watchdog."""
         starts = np.flatnonzero(self.start)
         if len(starts):
             self._start_resets(starts)
@@ -567,8 +660,6 @@ class BatchSimulation:
                 self.status[b] = (f"stuck: {self.stall[b]} resets in a row without progress at "
                                   f"physical ({x:.3f}, {y:.3f}), path entry {self.cursor[b]}")
                 self.done[b] = True
-        if self.options.trace:
-            self._record(gains)
 
     def _hold_path_synced(self, slots: np.ndarray) -> None:
         """An undone step consumed no entry: put the path-synchronised virtual obstacles back where
@@ -576,16 +667,12 @@ class BatchSimulation:
         (docs/model.md#orca); frame-synchronised ones have moved anyway, like the authors'
         (docs/differences.md#moving-quirks)."""
         vm = self.vm
-        ks = np.flatnonzero(vm.sync == K.SYNC_PATH)
-        if not len(ks):
-            return
-        for b in slots:
-            c = np.minimum(self.cursor[b], vm.track_len[b, ks] - 1)
-            vm.centres[b, ks] = vm.tracks[b, ks, c]
         mask = np.zeros(self.n_slots, dtype=np.bool_)
         mask[slots] = True
-        K.place_moving(mask, vm.centres, vm.env.moving_radii, vm.env.moving_sides, vm.segs,
-                       vm.ring_xy, vm.env.n_static_segs, int(vm.env.ring_off[vm.env.n_static_rings]))
+        if K.hold_path_synced(mask, self.cursor, vm.sync, vm.track_len, vm.tracks, vm.centres):
+            K.place_moving(mask, vm.centres, vm.env.moving_radii, vm.env.moving_sides, vm.segs,
+                           vm.ring_xy, vm.env.n_static_segs,
+                           int(vm.env.ring_off[vm.env.n_static_rings]))
 
     def _start_resets(self, slots: np.ndarray) -> None:
         dirs = np.array(self.policy.directions(self.obs, slots), dtype=np.float64, order="C")
