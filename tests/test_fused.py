@@ -1,0 +1,83 @@
+"""The fused frame loop (walker.simulation.fused) gives the frame-by-frame loop's results exactly.
+
+Every trials.csv column but the wall time must be equal, bit for bit, between
+``SimOptions(fused=True)`` and ``SimOptions(fused=False)``: static worlds under the authors' rules
+(Exp 1) and walker's whole-body rules, virtual moving obstacles (Exp 4) and a physical one,
+several users in one room, one
+trial alone and several in lockstep.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from walker.analysis.bench import with_waypoints
+from walker.controllers import make_controller
+from walker.files.worldfile import bundled_world, load_world
+from walker.observation import compiled_decide
+from walker.resets import make_reset_policy
+from walker.simulation.sim import BatchSimulation, SimOptions
+
+
+def _rows(world, controller, *, paths, slots, fused, users=None, hull_check=False):
+    ctrl = make_controller(controller)
+    sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0,
+                          n_slots=slots, options=SimOptions(fused=fused, users=users,
+                                                            hull_check=hull_check))
+    assert (sim._fused is not None) == fused
+    rows = []
+    for r in sim.run(range(paths)):
+        row = r.row()
+        row.pop("wall_time_s")
+        rows.append(row)
+    return sorted(rows, key=lambda row: (row["path"], row["user"]))
+
+
+def _same(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        for k in x:
+            vx, vy = x[k], y[k]
+            if isinstance(vx, float) and np.isnan(vx):
+                assert isinstance(vy, float) and np.isnan(vy), k
+            else:
+                assert vx == vy, (k, x["path"], x["user"], vx, vy)
+
+
+@pytest.mark.parametrize("controller", ["vispoly", "arc"])
+@pytest.mark.parametrize("name,slots,users,hull", [
+    ("exp1", 1, None, False),
+    ("exp1", 3, None, True),
+    ("exp4", 2, None, False),
+    ("pedestrian", 2, None, False),
+    ("exp2", 1, 3, False),
+])
+def test_fused_equals_frame_by_frame(controller, name, slots, users, hull):
+    world = load_world(bundled_world(name))
+    if world.path.model == "waypoints":
+        world = with_waypoints(world, 6)
+    kw = dict(paths=3, slots=slots, users=users, hull_check=hull)
+    fused = _rows(world, controller, fused=True, **kw)
+    _same(fused, _rows(world, controller, fused=False, **kw))
+    assert sum(r["resets"] for r in fused) > 0  # the comparison went through resets
+
+
+def test_fused_needs_a_compiled_controller_and_no_trace():
+    world = with_waypoints(load_world(bundled_world("exp1")), 2)
+    ctrl = make_controller("apf")
+    sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0, n_slots=1)
+    assert sim._fused is None  # APF decides in Python every frame
+    ctrl = make_controller("arc")
+    sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0, n_slots=1,
+                          options=dataclasses.replace(SimOptions(), trace=True))
+    assert sim._fused is None
+    traced = next(iter(sim.run([0])))
+    assert traced.trace is not None and len(traced.trace) == traced.frames
+
+
+def test_compiled_decide_is_compiled_only():
+    with pytest.raises(NotImplementedError):
+        compiled_decide(None)
