@@ -5,11 +5,11 @@ Floors (a module may import its own floor and those below it):
 0. ``walker.types``, ``walker.errors``, ``walker.params``, ``walker.defaults``: plain data
 1. ``walker.geometry`` (kernels), ``walker.world``, ``walker.observation``, the YAML reader and
    the geometry checks of files (``walker.files.yamlfile``, ``walker.files.worldcheck``)
-2. ``walker.geometry.visibility``, ``walker.geometry.potential``
+2. ``walker.geometry.visibility``, ``walker.geometry.visindex``, ``walker.geometry.potential``
 3. the plugins: ``walker.paths``, ``walker.resets``, ``walker.controllers`` (controllers never see
    physics or the frame loop)
 4. ``walker.files.worldfile`` (it checks settings against the plugins' parameter tables),
-   ``walker.files.worldgen``, ``walker.simulation``
+   ``walker.files.worldgen``, ``walker.files.bigworlds``, ``walker.simulation``
 5. ``walker.files.studyfile``, ``walker.files.trace``, ``walker.analysis``, ``walker.pictures``
 6. ``walker.cli``, ``walker`` (the front door)
 
@@ -27,9 +27,10 @@ FLOORS = [
     ("walker.types", "walker.errors", "walker.params", "walker.defaults", "walker.registry"),
     ("walker.geometry.kernels", "walker.geometry", "walker.world", "walker.observation",
      "walker.files", "walker.files.yamlfile", "walker.files.worldcheck", "walker.files.atomic"),
-    ("walker.geometry.visibility", "walker.geometry.potential"),
+    ("walker.geometry.visibility", "walker.geometry.visindex", "walker.geometry.potential"),
     ("walker.paths", "walker.resets", "walker.controllers"),
-    ("walker.files.worldfile", "walker.files.worldgen", "walker.simulation"),
+    ("walker.files.worldfile", "walker.files.worldgen", "walker.files.bigworlds",
+     "walker.simulation"),
     ("walker.files.studyfile", "walker.files.trace", "walker.analysis", "walker.pictures"),
     ("walker.cli", "walker"),
 ]

@@ -1,0 +1,229 @@
+"""How visibility and ray casts scale with the size of the world: the sweep vs walker.geometry.visindex.
+
+For generated worlds (walker.files.bigworlds: an office floor and a city block) of about 20, 200, 2,000,
+10,000 and 20,000 static edges, prints the median over repeats of µs per query at random legal
+observers (seeded), each kernel called from a compiled loop with reused scratch (for a machine
+shared with other jobs: ``--stat min`` takes the fastest repeat instead, ``--rounds R`` measures
+the table R times and keeps each cell's minimum):
+
+* ``sweep``: walker.geometry.visibility.visibility_kernel_ws over every edge (the reference);
+* ``index``: walker.geometry.visindex.index_visibility (triangular expansion + the sweep over candidates);
+* ``ray`` / ``ray idx``: walker.geometry.ray_cast vs walker.geometry.visindex.index_ray_cast (random
+  directions from the same observers);
+* ``near`` / ``near idx``: walker.geometry.nearest_object vs walker.geometry.visindex.index_nearest_object.
+
+and writes a log-log plot (default media/visibility-scaling.png). Index build times are printed
+too. Timing is never asserted in tests.
+
+    python scripts/bench_scaling.py [--queries 2000] [--repeats 5] [--seed 1] [--stat median|min]
+                                    [--rounds 1] [--edges 20 200 ...] [--out PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from walker.files.bigworlds import KINDS, big_environment
+from walker.geometry import is_legal, nearest_object, ray_cast
+from walker.geometry.visibility import max_vertices, visibility_kernel_ws, visibility_workspace
+from walker.geometry.visindex import (
+    VisibilityIndex,
+    index_nearest_object,
+    index_ray_cast,
+    index_visibility,
+)
+from walker.world import Environment
+
+EDGES = (20, 200, 2000, 10000, 20000)
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@njit  # not cached: numba would not notice changes in the kernels it inlines
+def _sweep_loop(pts, segs, n, ns, out, fw, iw) -> int:
+    total = 0
+    for q in range(pts.shape[0]):
+        total += visibility_kernel_ws(pts[q, 0], pts[q, 1], segs, n, ns, out, fw, iw)
+    return total
+
+
+@njit
+def _index_loop(pts, ix, segs, n, ns, out, ws) -> int:
+    total = 0
+    for q in range(pts.shape[0]):
+        total += index_visibility(pts[q, 0], pts[q, 1], ix, segs, n, ns, out, ws)
+    return total
+
+
+@njit
+def _ray_loop(pts, dirs, segs, n) -> float:
+    total = 0.0
+    for q in range(pts.shape[0]):
+        total += ray_cast(pts[q, 0], pts[q, 1], dirs[q, 0], dirs[q, 1], segs, n)
+    return total
+
+
+@njit
+def _index_ray_loop(pts, dirs, ix, segs, n) -> float:
+    total = 0.0
+    for q in range(pts.shape[0]):
+        total += index_ray_cast(pts[q, 0], pts[q, 1], dirs[q, 0], dirs[q, 1], ix, segs, n)
+    return total
+
+
+@njit
+def _near_loop(pts, segs, seg_obj, n) -> float:
+    total = 0.0
+    for q in range(pts.shape[0]):
+        total += nearest_object(pts[q, 0], pts[q, 1], segs, seg_obj, n)[2]
+    return total
+
+
+@njit
+def _index_near_loop(pts, ix, segs, seg_obj, n) -> float:
+    total = 0.0
+    for q in range(pts.shape[0]):
+        total += index_nearest_object(pts[q, 0], pts[q, 1], ix, segs, seg_obj, n)[2]
+    return total
+
+
+def legal_points(env: Environment, count: int, rng: np.random.Generator) -> np.ndarray:
+    x0, y0, x1, y1 = env.bounds
+    pts = []
+    while len(pts) < count:
+        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        if is_legal(x, y, env.ring_xy, env.ring_off, env.n_rings):
+            pts.append((x, y))
+    return np.array(pts)
+
+
+STAT = {"median": statistics.median, "min": min}
+_stat = statistics.median
+
+
+def _time(fn, args, count: int, repeats: int) -> float:
+    fn(*args)  # compile and warm the caches
+    runs = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn(*args)
+        runs.append((time.perf_counter() - t) / count * 1e6)
+    return _stat(runs)
+
+
+def bench_world(env: Environment, queries: int, repeats: int, rng: np.random.Generator) -> dict:
+    n = ns = env.n_static_segs
+    t = time.perf_counter()
+    index = VisibilityIndex.build(env)
+    build_s = time.perf_counter() - t
+    pts = legal_points(env, queries, rng)
+    th = rng.uniform(0, 2 * np.pi, queries)
+    dirs = np.column_stack([np.cos(th), np.sin(th)])
+    out = np.empty((max_vertices(n, ns), 2))
+    fw, iw = visibility_workspace(n, ns)
+    ws = index.workspace(n)
+    # the sweep costs milliseconds on the big worlds: time it on fewer observers
+    few = max(20, min(queries, int(4e5 / n)))
+    row = {
+        "edges": n, "triangles": index.n_triangles, "build_s": build_s,
+        "sweep": _time(_sweep_loop, (pts[:few], env.segs, n, ns, out, fw, iw), few, repeats),
+        "index": _time(_index_loop, (pts, index.arrays, env.segs, n, ns, out, ws), queries,
+                       repeats),
+        "ray": _time(_ray_loop, (pts[:few * 20], dirs[:few * 20], env.segs, n),
+                     len(pts[:few * 20]), repeats),
+        "ray idx": _time(_index_ray_loop, (pts, dirs, index.arrays, env.segs, n), queries,
+                         repeats),
+        "near": _time(_near_loop, (pts[:few * 20], env.segs, env.seg_obj, n), len(pts[:few * 20]),
+                      repeats),
+        "near idx": _time(_index_near_loop, (pts, index.arrays, env.segs, env.seg_obj, n),
+                          queries, repeats),
+    }
+    k = [index.visibility_polygon(env, p).shape[0] for p in pts[:200]]
+    row["vertices"] = float(np.mean(k))
+    return row
+
+
+def plot(rows: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5))
+    styles = {"office": "o", "city": "s"}
+    for kind, rs in rows.items():
+        e = [r["edges"] for r in rs]
+        m = styles[kind]
+        ax.plot(e, [r["sweep"] for r in rs], m + "--", c="tab:red", label=f"sweep, {kind}")
+        ax.plot(e, [r["index"] for r in rs], m + "-", c="tab:blue", label=f"visindex, {kind}")
+        bx.plot(e, [r["ray"] for r in rs], m + "--", c="tab:red", label=f"ray_cast, {kind}")
+        bx.plot(e, [r["ray idx"] for r in rs], m + "-", c="tab:blue",
+                label=f"index_ray_cast, {kind}")
+        bx.plot(e, [r["near"] for r in rs], m + ":", c="tab:orange",
+                label=f"nearest_object, {kind}")
+        bx.plot(e, [r["near idx"] for r in rs], m + "-.", c="tab:green",
+                label=f"index_nearest_object, {kind}")
+    ax.axhline(10.0, c="0.5", lw=0.8)
+    ax.text(25, 11, "10 µs", color="0.4")
+    for a, title in ((ax, "visibility polygon"), (bx, "ray cast and nearest edge")):
+        a.set_xscale("log")
+        a.set_yscale("log")
+        a.set_xlabel("static edges")
+        a.set_ylabel("µs per query (one core, compiled)")
+        a.set_title(title)
+        a.grid(True, which="both", lw=0.3)
+        a.legend(fontsize=7)
+    fig.suptitle("walker: exact queries on generated worlds (bigworlds), old kernels vs visindex")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--queries", type=int, default=2000)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--edges", type=int, nargs="+", default=list(EDGES))
+    ap.add_argument("--out", type=Path, default=ROOT / "media" / "visibility-scaling.png")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="measure the whole table this many times and keep each cell's minimum")
+    ap.add_argument("--stat", choices=tuple(STAT), default="median",
+                    help="statistic over the repeats (min: on a machine shared with other jobs)")
+    args = ap.parse_args()
+    global _stat
+    _stat = STAT[args.stat]
+    head = (f"{'world':<8}{'edges':>7}{'tris':>7}{'build s':>9}{'verts':>7}{'sweep µs':>11}"
+            f"{'index µs':>10}{'speed-up':>9}{'ray µs':>9}{'ray idx':>9}{'near µs':>9}"
+            f"{'near idx':>9}")
+    print(head)
+    rows: dict[str, list[dict]] = {}
+    worlds = [(kind, Environment(big_environment(kind, edges, seed=args.seed)))
+              for kind in KINDS for edges in args.edges]
+    timed = ("sweep", "index", "ray", "ray idx", "near", "near idx")
+    for rnd in range(args.rounds):  # rounds spread each world's runs over time (shared machines)
+        for i, (kind, env) in enumerate(worlds):
+            r = bench_world(env, args.queries, args.repeats, np.random.default_rng(args.seed + i))
+            if rnd == 0:
+                rows.setdefault(kind, []).append(r)
+            else:
+                best = rows[kind][args.edges.index(r["edges"])]
+                for name in timed:
+                    best[name] = min(best[name], r[name])
+    for kind, rs in rows.items():
+        for r in rs:
+            print(f"{kind:<8}{r['edges']:>7}{r['triangles']:>7}{r['build_s']:>9.2f}"
+                  f"{r['vertices']:>7.0f}{r['sweep']:>11.1f}{r['index']:>10.2f}"
+                  f"{r['sweep'] / r['index']:>8.1f}x{r['ray']:>9.2f}{r['ray idx']:>9.2f}"
+                  f"{r['near']:>9.2f}{r['near idx']:>9.2f}", flush=True)
+    plot(rows, args.out)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
