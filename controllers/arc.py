@@ -21,7 +21,7 @@ from walker.defaults import (
     MIN_ROTATION_GAIN,
     MIN_TRANSLATION_GAIN,
 )
-from walker.geometry import ray_cast
+from walker.geometry.visindex import engine_index, engine_ray_cast
 from walker.observation import Gains, Observation
 from walker.params import Param
 from walker.world import World
@@ -44,19 +44,21 @@ _N_P = 8
 
 
 @njit(cache=True)
-def _three_rays(pose, segs, n):
-    """Free distance forward, right (h_y, −h_x) and left (−h_y, h_x) of ``pose`` (docs/model.md#arc)."""
+def _three_rays(pose, segs, n, use, ix):
+    """Free distance forward, right (h_y, −h_x) and left (−h_y, h_x) of ``pose`` (docs/model.md#arc);
+    through the index ``ix`` if ``use`` (equal values)."""
     hx = math.cos(pose[2])
     hy = math.sin(pose[2])
     x = pose[0]
     y = pose[1]
-    return (ray_cast(x, y, hx, hy, segs, n), ray_cast(x, y, hy, -hx, segs, n),
-            ray_cast(x, y, -hy, hx, segs, n))
+    return (engine_ray_cast(x, y, hx, hy, use, ix, segs, n),
+            engine_ray_cast(x, y, hy, -hx, use, ix, segs, n),
+            engine_ray_cast(x, y, -hy, hx, use, ix, segs, n))
 
 
 @njit(cache=True)
-def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, prm, working,
-               prev_loss, prev_gain, g_rot, g_trans, g_curv):
+def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, puse, pix, vuse, vix,
+               prm, working, prev_loss, prev_gain, g_rot, g_trans, g_curv):
     """ARC's gains for every slot with ``decide[b]`` (docs/model.md#arc); other slots are left untouched.
 
     Parameters
@@ -69,6 +71,9 @@ def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, prm
     psegs, vsegs : (B, M, 4) float64
         Each slot's physical / virtual edges (moving obstacles at their current place);
         only the first ``pn`` / ``vn`` rows are used.
+    puse, pix, vuse, vix
+        Each environment's index switch and arrays (:func:`walker.geometry.visindex.engine_index`):
+        big worlds cast their rays through the index, with the same distances.
     prm : (8,) float64
         Packed parameters (see :class:`ARC`).
     working : bool
@@ -84,8 +89,8 @@ def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, prm
         if not decide[b]:
             continue
         # 1. rays from the pre-update poses
-        p_n, p_e, p_w = _three_rays(phys[b], psegs[b], pn)
-        v_n, v_e, v_w = _three_rays(virt[b], vsegs[b], vn)
+        p_n, p_e, p_w = _three_rays(phys[b], psegs[b], pn, puse, pix)
+        v_n, v_e, v_w = _three_rays(virt[b], vsegs[b], vn, vuse, vix)
         l_n = p_n - v_n
         l_e = p_e - v_e
         l_w = p_w - v_w
@@ -218,6 +223,7 @@ class ARC(BaseController):
         super().bind(world, n_slots)
         self.prev_loss_m = np.full(n_slots, INITIAL_PREV_LOSS_M)
         self.prev_rotation_gain = np.full(n_slots, IDENTITY_ROTATION_GAIN)
+        self._index = (engine_index(world.physical), engine_index(world.virtual))
 
     def start_trial(self, slot: int) -> None:
         """Forget ``slot``'s memory: ``L_prev = −1``, ``g_prev = 1`` (see Notes)."""
@@ -232,8 +238,10 @@ class ARC(BaseController):
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
         p, v, g = obs.physical, obs.virtual, self.gains
+        pi, vi = self._index
         arc_kernel(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
-                   obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, self._prm,
+                   obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, pi.use, pi.arrays,
+                   vi.use, vi.arrays, self._prm,
                    self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
                    g.translation, g.curvature_rad_per_s)
         return g

@@ -32,13 +32,13 @@ from walker.geometry.visibility import (
     SLICE_COLUMNS,
     max_vertices,
     slices_kernel,
-    visibility_kernel_ws,
     visibility_workspace,
 )
+from walker.geometry.visindex import engine_index, engine_visibility
 from walker.observation import Gains, Observation
 from walker.params import Param
 from walker.types import Pose
-from walker.world import World
+from walker.world import Environment, World
 
 __all__ = ["VisPoly", "vispoly_kernel", "decide_frame", "explain_frame", "FrameExplanation"]
 
@@ -119,8 +119,8 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
 
 
 @njit(cache=True)
-def _polygon_slices(x, y, heading, segs, n, n_static, fw, iw, ring, rows, prm):
-    k = visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
+def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring, rows, prm):
+    k = engine_visibility(x, y, use, ix, ws, segs, n, n_static, ring, fw, iw)
     if k <= 0:  # outside the free space (cannot happen for a legal pose) or ring overflow
         return 0
     return slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
@@ -129,21 +129,24 @@ def _polygon_slices(x, y, heading, segs, n, n_static, fw, iw, ring, rows, prm):
 
 @njit(cache=True)
 def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, prm,
-                   pfw, piw, pring, prows, vfw, viw, vring, vrows, res, g_rot, g_trans, g_curv):
+                   puse, pix, pws, pfw, piw, pring, prows, vuse, vix, vws, vfw, viw, vring, vrows,
+                   res, g_rot, g_trans, g_curv):
     """Vis-Poly's gains for every slot with ``decide[b]``; other slots are left untouched.
 
     ``phys``, ``virt`` (B, 3) are the pre-update poses, ``delta`` (B, 3) the virtual entry deltas,
     ``psegs`` / ``vsegs`` (B, M, 4) each slot's edges with ``pn`` / ``vn`` used and the first
-    ``pns`` / ``vns`` static (moving obstacles at their current place). The remaining
-    arrays are caller-owned scratch (workspace, ring, slice rows per environment, ``res``).
+    ``pns`` / ``vns`` static (moving obstacles at their current place). ``puse, pix, pws`` /
+    ``vuse, vix, vws`` switch each environment's polygons to :mod:`walker.geometry.visindex`
+    (:func:`~walker.geometry.visindex.engine_index`: big worlds only, the same rings). The
+    remaining arrays are caller-owned scratch (workspace, ring, slice rows per environment, ``res``).
     """
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
-        pm = _polygon_slices(phys[b, 0], phys[b, 1], phys[b, 2], psegs[b], pn, pns, pfw, piw,
-                             pring, prows, prm)
-        vm = _polygon_slices(virt[b, 0], virt[b, 1], virt[b, 2], vsegs[b], vn, vns, vfw, viw,
-                             vring, vrows, prm)
+        pm = _polygon_slices(phys[b, 0], phys[b, 1], phys[b, 2], psegs[b], pn, pns, puse, pix,
+                             pws, pfw, piw, pring, prows, prm)
+        vm = _polygon_slices(virt[b, 0], virt[b, 1], virt[b, 2], vsegs[b], vn, vns, vuse, vix,
+                             vws, vfw, viw, vring, vrows, prm)
         decide_frame(prows, pm, vrows, vm, phys[b, 2], delta[b], prm, res)
         g_rot[b] = res[_R_ROT]
         g_trans[b] = res[_R_TRANS]
@@ -151,10 +154,17 @@ def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, pr
 
 
 class _Scratch:
-    """Per-environment buffers of the kernel, sized once for the worst case (no per-frame alloc)."""
+    """Per-environment buffers of the kernel, sized once for the worst case (no per-frame alloc).
 
-    def __init__(self, n: int, n_static: int) -> None:
-        self.fw, self.iw = visibility_workspace(n, n_static)
+    Environments with many static edges query through :mod:`walker.geometry.visindex`
+    (:func:`~walker.geometry.visindex.engine_index`); the sweep's workspace is then not needed.
+    """
+
+    def __init__(self, env: Environment, n: int, *, use_index: bool | None = None) -> None:
+        n_static = env.n_static_segs
+        self.use, self.ix, self.ws = engine_index(env, n, use=use_index, workspace=True)
+        self.fw, self.iw = ((np.empty((15, 1)), np.empty((13, 1), dtype=np.int64)) if self.use
+                            else visibility_workspace(n, n_static))
         cap = max(int(max_vertices(n, n_static)), 1)
         self.ring = np.empty((cap, 2))
         self.rows = np.empty((cap, SLICE_COLUMNS))
@@ -241,8 +251,7 @@ class VisPoly(BaseController):
     def bind(self, world: World, n_slots: int) -> None:
         """Allocate the gain buffers and the visibility scratch for ``world``'s environments."""
         super().bind(world, n_slots)
-        self._scratch = tuple(_Scratch(e.n_segs, e.n_static_segs)
-                              for e in (world.physical, world.virtual))
+        self._scratch = tuple(_Scratch(e, e.n_segs) for e in (world.physical, world.virtual))
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
@@ -253,8 +262,9 @@ class VisPoly(BaseController):
         sp, sv = self._scratch
         vispoly_kernel(obs.decide, obs.physical_pose, obs.virtual_pose, obs.virtual_delta,
                        p.segs, p.n_segs, p.n_static_segs, v.segs, v.n_segs, v.n_static_segs,
-                       self._prm, sp.fw, sp.iw, sp.ring, sp.rows, sv.fw, sv.iw, sv.ring, sv.rows,
-                       self._res, g.rotation, g.translation, g.curvature_rad_per_s)
+                       self._prm, sp.use, sp.ix, sp.ws, sp.fw, sp.iw, sp.ring, sp.rows,
+                       sv.use, sv.ix, sv.ws, sv.fw, sv.iw, sv.ring, sv.rows, self._res,
+                       g.rotation, g.translation, g.curvature_rad_per_s)
         return g
 
 
@@ -318,10 +328,10 @@ def explain_frame(world: World, physical_pose: Pose, virtual_pose: Pose, *,
     out = {}
     for key, view, pose in (("p", obs.physical, obs.physical_pose[0]),
                             ("v", obs.virtual, obs.virtual_pose[0])):
-        s = _Scratch(view.n_segs, view.n_static_segs)
+        s = _Scratch(view.env, view.n_segs)
         segs = np.ascontiguousarray(view.segs[0])
-        k = visibility_kernel_ws(pose[0], pose[1], segs, view.n_segs, view.n_static_segs,
-                                 s.ring, s.fw, s.iw)
+        k = engine_visibility(pose[0], pose[1], s.use, s.ix, s.ws, segs, view.n_segs,
+                              view.n_static_segs, s.ring, s.fw, s.iw)
         if k <= 0:
             space = "physical" if key == "p" else "virtual"
             raise ValueError(f"pose {tuple(pose)} is not in the {space} free space")

@@ -33,6 +33,7 @@ __all__ = [
     "MOVING_WALK_AFTER_PAUSES",
     "NO_HIT_DISTANCE_M",
     "R2FD_DIRECTIONS",
+    "INDEX_MIN_STATIC_EDGES",
     "R2FD_FACING_EPS",
     "VIRTUAL_PAUSE_EXTRA_FRAMES",
     "PHYSICAL_PAUSE_EXTRA_FRAMES",
@@ -214,6 +215,11 @@ CENTER_TOLERANCE_M = 1e-4
 # --- geometry and resets (docs/model.md#geometry, docs/model.md#reset-execution) ---------------
 NO_HIT_DISTANCE_M = 3.4028235e38
 """Distance reported by a ray cast that hits nothing (float32 max, docs/model.md#geometry)."""
+
+INDEX_MIN_STATIC_EDGES = 150
+"""Environments with at least this many static edges answer visibility polygons, ray casts and
+nearest-edge queries through :mod:`walker.geometry.visindex` (same results); smaller ones keep the
+plain sweeps, which are faster there (docs/visindex.md#speed)."""
 
 R2FD_DIRECTIONS = 20
 """Candidate reset directions of R2FD, at k·18° in the world frame (docs/model.md#r2fd)."""

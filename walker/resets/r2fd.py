@@ -8,23 +8,25 @@ import numpy as np
 from numba import njit
 
 from walker.defaults import R2FD_DIRECTIONS, R2FD_FACING_EPS
-from walker.geometry import facing_normal, nearest_object, ray_cast
+from walker.geometry import facing_normal
+from walker.geometry.visindex import engine_index, engine_nearest_object, engine_ray_cast
 from walker.observation import Observation
 from walker.params import Param
 from walker.resets.base import ResetPolicy
 
 
 @njit(cache=True)
-def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, n_dirs, eps, corner_normal, out):
+def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, puse, pix, vuse, vix, n_dirs, eps,
+          corner_normal, out):
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
         py = phys[b, 1]
-        _, s, _ = nearest_object(px, py, psegs[b], pseg_obj, pn)
+        _, s, _ = engine_nearest_object(px, py, puse, pix, psegs[b], pseg_obj, pn)
         nx, ny = facing_normal(px, py, psegs[b, s, 0], psegs[b, s, 1], psegs[b, s, 2],
                                psegs[b, s, 3], corner_normal)
-        dv = ray_cast(virt[b, 0], virt[b, 1], math.cos(virt[b, 2]), math.sin(virt[b, 2]),
-                      vsegs[b], vn)
+        dv = engine_ray_cast(virt[b, 0], virt[b, 1], math.cos(virt[b, 2]), math.sin(virt[b, 2]),
+                             vuse, vix, vsegs[b], vn)
         best = np.inf
         bx = nx  # no eligible direction cannot happen (half the circle faces away); fall back to n
         by = ny
@@ -34,7 +36,7 @@ def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, n_dirs, eps, corner
             dy = math.sin(a)
             if dx * nx + dy * ny < eps:
                 continue
-            loss = abs(ray_cast(px, py, dx, dy, psegs[b], pn) - dv)
+            loss = abs(engine_ray_cast(px, py, dx, dy, puse, pix, psegs[b], pn) - dv)
             if loss < best:
                 best = loss
                 bx = dx
@@ -78,6 +80,7 @@ class R2FD(ResetPolicy):
         super().bind(world, n_slots)
         choice = self.params["normal"]
         self._corner = (world.rules.corner_normal if choice == "auto" else choice == "corner")
+        self._index = (engine_index(world.physical), engine_index(world.virtual))
 
     def directions(self, obs: Observation, slots: np.ndarray) -> np.ndarray:
         out = np.empty((len(slots), 2))
@@ -85,6 +88,8 @@ class R2FD(ResetPolicy):
         corner = getattr(self, "_corner", None)
         if corner is None:  # not bound: the default rules
             corner = self.params["normal"] != "line"
+        pi, vi = getattr(self, "_index", None) or (engine_index(p.env), engine_index(v.env))
         _r2fd(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs, v.segs,
-              v.n_segs, R2FD_DIRECTIONS, R2FD_FACING_EPS, corner, out)
+              v.n_segs, pi.use, pi.arrays, vi.use, vi.arrays, R2FD_DIRECTIONS, R2FD_FACING_EPS,
+              corner, out)
         return out
