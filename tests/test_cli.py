@@ -107,12 +107,35 @@ def test_bench_prints_every_row(capsys):
 
     assert main(["bench", "--controllers", "none", "--paths", "1", "--slots", "1",
                  "--repeats", "1", "--memory-paths", "2", "--paper-paths", "0", "--users", "2",
-                 "--waypoints", "2"]) == 0
+                 "--waypoints", "2", "--edges", "20", "--frames-edges", "200",
+                 "--queries", "10"]) == 0
     out = capsys.readouterr().out
     for row in ("none frames/s, exp1, one core", "visibility polygon, exp1 physical room",
                 "visibility polygon, exp2 virtual room (46 edges)", "memory growth",
-                "none user-frames/s with 2 users, exp2 physical room"):
+                "none user-frames/s with 2 users, exp2 physical room",
+                "visibility query, office floor, 20 edges, new index"):
         assert row in out
+
+
+def test_bench_scaling_rows(capsys, tmp_path):
+    from walker.cli import main
+
+    png = tmp_path / "scaling.png"
+    assert main(["bench", "--rows", "scaling", "--edges", "20,200", "--frames-edges", "200",
+                 "--queries", "20", "--paths", "1", "--slots", "1", "--repeats", "1",
+                 "--waypoints", "2", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    lines = [ln for ln in out.splitlines() if ln.startswith(("visibility query", "vispoly"))]
+    want = [f"visibility query, {kind}, {e} edges, {algo}"
+            for kind in ("office floor", "city block") for e in (20, 200)
+            for algo in ("old sweep", "new index")]
+    assert [ln.split("  ")[0] for ln in lines[:-1]] == want, out
+    assert lines[-1].startswith("vispoly frames/s, 200-edge virtual office floor, exp1 physical")
+    assert "x the sweep; ray cast" in out and "1 paths, 1 slots" in lines[-1]
+    assert "frames/s, exp1" not in out and "memory" not in out
+    assert png.stat().st_size > 10_000
+    assert main(["bench", "--rows", "scaling", "--edges", "10"]) == 2
+    assert "expected edge counts of at least 20" in capsys.readouterr().err
 
 
 def test_bench_users_rows(capsys):

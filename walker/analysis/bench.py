@@ -1,5 +1,6 @@
 """Benchmarks behind ``walker bench``: frames per second of the whole loop, µs per visibility query,
-user-frames per second with several users in one room.
+user-frames per second with several users in one room, and how both scale with the size of the
+world (:mod:`walker.analysis.scaling`).
 
 Timing is measured here and in ``scripts/``, never asserted in tests. Every figure is the median of
 ``repeats`` runs in this one process (one core), after a warm-up that compiles the kernels.
@@ -27,7 +28,7 @@ from walker.world import World
 __all__ = ["BenchRow", "ROWS", "USERS", "USERS_CONTROLLERS", "bench_frames", "bench_users",
            "bench_visibility", "run_benchmarks", "format_rows"]
 
-ROWS = ("frames", "visibility", "memory", "paper", "users")
+ROWS = ("frames", "visibility", "memory", "paper", "users", "scaling")
 """The groups of rows of ``walker bench`` (``--rows``)."""
 
 USERS = (1, 2, 4, 8)
@@ -206,7 +207,9 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
                    slots: int = 16, repeats: int = 3, memory_paths: int = 128,
                    paper_paths: int = 10, rows: Sequence[str] | None = None,
                    users: Sequence[int] = USERS, users_controllers: Sequence[str] | None = None,
-                   waypoints: int | None = None) -> list[BenchRow]:
+                   waypoints: int | None = None, edges: Sequence[int] | None = None,
+                   frames_edges: Sequence[int] | None = None, queries: int = 2000,
+                   plot: str | os.PathLike | None = None) -> list[BenchRow]:
     """The rows of ``walker bench``'s speed table: the groups ``rows`` of :data:`ROWS` (default:
     all; ``paper_paths=0`` skips the whole-paper row too).
 
@@ -214,6 +217,15 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
     :data:`USERS_CONTROLLERS`, or ``controllers`` if given) per number of users in ``users``:
     user-frames/s of ``paths`` trials in the Exp 2 room, ``slots`` of them in lockstep
     (:func:`bench_users`); ``waypoints`` shortens their paths (default: the world's).
+
+    The ``scaling`` group (:mod:`walker.analysis.scaling`) has, per generated office floor and city
+    block of ``edges`` static edges (default :data:`~walker.analysis.scaling.SCALING_EDGES`), µs
+    per visibility polygon of the old sweep and of the index side by side (``queries`` random
+    observers) with the ray casts of both in the detail, and Vis-Poly frames/s of ``paths``
+    trials (``slots`` in lockstep, ``waypoints`` per path if given) in worlds whose virtual
+    environment is a generated office floor of ``frames_edges`` edges (default
+    :data:`~walker.analysis.scaling.FRAMES_EDGES`) and whose physical room is Exp 1's; ``plot``
+    writes the figure of both (:func:`~walker.analysis.scaling.plot_scaling`).
     """
     from walker.controllers import CONTROLLERS
 
@@ -262,11 +274,46 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
                     "room, one core", fps, "user-frames/s", "",
                     f"{frames} user-frames, {paths} trials × {n}{legs}; {lockstep} trials in "
                     f"lockstep ({lockstep * n} user slots)"))
+    if "scaling" in wanted:
+        out += _scaling_rows(exp1, edges, frames_edges, queries=queries, repeats=repeats,
+                             paths=paths, slots=slots, waypoints=waypoints, plot=plot)
     if "paper" in wanted and paper_paths:
         wall = bench_paper(paper_paths)
         out.append(BenchRow(f"walker paper --paths {paper_paths}, 2 workers", wall / 60, "min",
                             "≤ 10 (100 paths)", f"{wall:.0f} s wall, 4 experiments × 4 "
                                                 "controllers"))
+    return out
+
+
+def _scaling_rows(exp1: World, edges, frames_edges, *, queries: int, repeats: int, paths: int,
+                  slots: int, waypoints: int | None, plot) -> list[BenchRow]:
+    from walker.analysis import scaling as sc
+
+    out = []
+    timings = []
+    for kind in sc.KINDS:
+        for e in sc.SCALING_EDGES if edges is None else edges:
+            t = sc.bench_queries(kind, e, queries=queries, repeats=repeats)
+            timings.append(t)
+            where = f"{kind} {'floor' if kind == 'office' else 'block'}, {e:,} edges"
+            out.append(BenchRow(f"visibility query, {where}, old sweep", t.sweep_us, "µs/query",
+                                "", f"ray cast {t.ray_us:.2f} µs/query"))
+            out.append(BenchRow(
+                f"visibility query, {where}, new index", t.index_us, "µs/query",
+                "≤ 10" if e == 10000 else "",
+                f"{t.sweep_us / t.index_us:.1f}x the sweep; ray cast {t.index_ray_us:.2f} µs; "
+                f"{t.ring_vertices:.0f} ring vertices, {t.triangles} triangles, build "
+                f"{t.build_s:.2f} s"))
+    frames = []
+    for e in sc.FRAMES_EDGES if frames_edges is None else frames_edges:
+        world = with_waypoints(sc.scaling_world(e, exp1.physical), waypoints)
+        fps, n_frames = bench_frames(world, "vispoly", paths=paths, slots=slots, repeats=repeats)
+        frames.append((world.virtual.n_static_segs, fps))
+        out.append(BenchRow(f"vispoly frames/s, {e:,}-edge virtual office floor, exp1 physical "
+                            "room, one core", fps, "frames/s", "≥ 50,000" if e == 10000 else "",
+                            f"{n_frames} frames, {paths} paths, {slots} slots"))
+    if plot is not None:
+        sc.plot_scaling(timings, frames, plot)
     return out
 
 

@@ -20,6 +20,7 @@ from walker.cli.args import (
     EXIT_OK,
     EXIT_TRIALS_FAILED,
     EXIT_USAGE,
+    _edge_counts,
     _Parser,
     _positive_int,
     _seed,
@@ -145,12 +146,23 @@ def build_parser() -> argparse.ArgumentParser:
                         "%(default)s; the paper uses 100)")
     p.add_argument("--rows", type=_bench_rows, default=None, metavar="GROUP,...",
                    help="run only these groups of rows: frames, visibility, memory, paper, "
-                        "users (default: all)")
+                        "users, scaling (default: all)")
     p.add_argument("--users", type=_users, default=(1, 2, 4, 8), metavar="N,N,...",
                    help="numbers of users of the user-frames/s rows (default: 1,2,4,8)")
     p.add_argument("--waypoints", type=_positive_int, default=None, metavar="N",
-                   help="waypoints per path in the user-frames/s rows (default: the world's, "
-                        "100)")
+                   help="waypoints per path in the user-frames/s and scaling frames/s rows "
+                        "(default: the world's, 100)")
+    p.add_argument("--edges", type=_edge_counts, default=None, metavar="N,N,...",
+                   help="static edges of the generated worlds of the scaling rows' queries "
+                        "(default: 20,200,2000,10000,20000)")
+    p.add_argument("--frames-edges", type=_edge_counts, default=None, metavar="N,N,...",
+                   help="static edges of the generated virtual offices of the scaling rows' "
+                        "Vis-Poly frames/s (default: 200,2000,10000)")
+    p.add_argument("--queries", type=_positive_int, default=2000, metavar="N",
+                   help="random observers per world of the scaling rows (default: %(default)s)")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="write the scaling rows' figure (µs per query and frames/s against "
+                        "the edge count) to this file")
 
     pictures.add_parsers(sub)
     return parser
@@ -341,7 +353,8 @@ def _cmd_bench(args) -> int:
     rows = run_benchmarks(controllers=names, paths=args.paths, slots=args.slots,
                           repeats=args.repeats, memory_paths=args.memory_paths,
                           paper_paths=args.paper_paths, rows=args.rows, users=args.users,
-                          waypoints=args.waypoints)
+                          waypoints=args.waypoints, edges=args.edges,
+                          frames_edges=args.frames_edges, queries=args.queries, plot=args.plot)
     print(format_rows(rows))
     return 0
 

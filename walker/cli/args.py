@@ -67,6 +67,20 @@ def _users(text: str) -> tuple[int, ...]:
     return values
 
 
+def _edge_counts(text: str) -> tuple[int, ...]:
+    from walker.files.bigworlds import MIN_EDGES
+
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated edge counts (e.g. 20,200), "
+                                         f"got {text!r}") from None
+    if not values or any(v < MIN_EDGES for v in values):
+        raise argparse.ArgumentTypeError(f"expected edge counts of at least {MIN_EDGES}, "
+                                         f"got {text!r}")
+    return values
+
+
 def _world_file(text: str) -> str:
     if not Path(text).is_file():
         raise argparse.ArgumentTypeError(f"no such world file: {text!r}")
