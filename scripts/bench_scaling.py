@@ -12,7 +12,8 @@ the table R times and keeps each cell's minimum):
   directions from the same observers);
 * ``near`` / ``near idx``: walker.geometry.nearest_object vs walker.geometry.visindex.index_nearest_object.
 
-and writes a log-log plot (default media/visibility-scaling.png). Index build times are printed
+and with ``--out PATH`` writes a log-log plot. ``walker bench --rows scaling`` measures the
+visibility and ray-cast columns and Vis-Poly frames/s. Index build times are printed
 too. Timing is never asserted in tests.
 
     python scripts/bench_scaling.py [--queries 2000] [--repeats 5] [--seed 1] [--stat median|min]
@@ -29,51 +30,17 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from walker.analysis.scaling import index_loop, index_ray_loop, legal_points, ray_loop, sweep_loop
 from walker.files.bigworlds import KINDS, big_environment
-from walker.geometry import is_legal, nearest_object, ray_cast
-from walker.geometry.visibility import max_vertices, visibility_kernel_ws, visibility_workspace
+from walker.geometry import nearest_object
+from walker.geometry.visibility import max_vertices, visibility_workspace
 from walker.geometry.visindex import (
     VisibilityIndex,
     index_nearest_object,
-    index_ray_cast,
-    index_visibility,
 )
 from walker.world import Environment
 
 EDGES = (20, 200, 2000, 10000, 20000)
-ROOT = Path(__file__).resolve().parent.parent
-
-
-@njit  # not cached: numba would not notice changes in the kernels it inlines
-def _sweep_loop(pts, segs, n, ns, out, fw, iw) -> int:
-    total = 0
-    for q in range(pts.shape[0]):
-        total += visibility_kernel_ws(pts[q, 0], pts[q, 1], segs, n, ns, out, fw, iw)
-    return total
-
-
-@njit
-def _index_loop(pts, ix, segs, n, ns, out, ws) -> int:
-    total = 0
-    for q in range(pts.shape[0]):
-        total += index_visibility(pts[q, 0], pts[q, 1], ix, segs, n, ns, out, ws)
-    return total
-
-
-@njit
-def _ray_loop(pts, dirs, segs, n) -> float:
-    total = 0.0
-    for q in range(pts.shape[0]):
-        total += ray_cast(pts[q, 0], pts[q, 1], dirs[q, 0], dirs[q, 1], segs, n)
-    return total
-
-
-@njit
-def _index_ray_loop(pts, dirs, ix, segs, n) -> float:
-    total = 0.0
-    for q in range(pts.shape[0]):
-        total += index_ray_cast(pts[q, 0], pts[q, 1], dirs[q, 0], dirs[q, 1], ix, segs, n)
-    return total
 
 
 @njit
@@ -90,16 +57,6 @@ def _index_near_loop(pts, ix, segs, seg_obj, n) -> float:
     for q in range(pts.shape[0]):
         total += index_nearest_object(pts[q, 0], pts[q, 1], ix, segs, seg_obj, n)[2]
     return total
-
-
-def legal_points(env: Environment, count: int, rng: np.random.Generator) -> np.ndarray:
-    x0, y0, x1, y1 = env.bounds
-    pts = []
-    while len(pts) < count:
-        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
-        if is_legal(x, y, env.ring_xy, env.ring_off, env.n_rings):
-            pts.append((x, y))
-    return np.array(pts)
 
 
 STAT = {"median": statistics.median, "min": min}
@@ -131,12 +88,12 @@ def bench_world(env: Environment, queries: int, repeats: int, rng: np.random.Gen
     few = max(20, min(queries, int(4e5 / n)))
     row = {
         "edges": n, "triangles": index.n_triangles, "build_s": build_s,
-        "sweep": _time(_sweep_loop, (pts[:few], env.segs, n, ns, out, fw, iw), few, repeats),
-        "index": _time(_index_loop, (pts, index.arrays, env.segs, n, ns, out, ws), queries,
+        "sweep": _time(sweep_loop, (pts[:few], env.segs, n, ns, out, fw, iw), few, repeats),
+        "index": _time(index_loop, (pts, index.arrays, env.segs, n, ns, out, ws), queries,
                        repeats),
-        "ray": _time(_ray_loop, (pts[:few * 20], dirs[:few * 20], env.segs, n),
+        "ray": _time(ray_loop, (pts[:few * 20], dirs[:few * 20], env.segs, n),
                      len(pts[:few * 20]), repeats),
-        "ray idx": _time(_index_ray_loop, (pts, dirs, index.arrays, env.segs, n), queries,
+        "ray idx": _time(index_ray_loop, (pts, dirs, index.arrays, env.segs, n), queries,
                          repeats),
         "near": _time(_near_loop, (pts[:few * 20], env.segs, env.seg_obj, n), len(pts[:few * 20]),
                       repeats),
@@ -190,7 +147,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--edges", type=int, nargs="+", default=list(EDGES))
-    ap.add_argument("--out", type=Path, default=ROOT / "media" / "visibility-scaling.png")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="write a log-log plot of the table (walker bench --rows scaling --plot "
+                         "draws media/visibility-scaling.png)")
     ap.add_argument("--rounds", type=int, default=1,
                     help="measure the whole table this many times and keep each cell's minimum")
     ap.add_argument("--stat", choices=tuple(STAT), default="median",
@@ -221,8 +180,9 @@ def main() -> None:
                   f"{r['vertices']:>7.0f}{r['sweep']:>11.1f}{r['index']:>10.2f}"
                   f"{r['sweep'] / r['index']:>8.1f}x{r['ray']:>9.2f}{r['ray idx']:>9.2f}"
                   f"{r['near']:>9.2f}{r['near idx']:>9.2f}", flush=True)
-    plot(rows, args.out)
-    print(f"wrote {args.out}")
+    if args.out is not None:
+        plot(rows, args.out)
+        print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":

@@ -130,7 +130,7 @@ def test_bench_scaling_rows(capsys, tmp_path):
             for kind in ("office floor", "city block") for e in (20, 200)
             for algo in ("old sweep", "new index")]
     assert [ln.split("  ")[0] for ln in lines[:-1]] == want, out
-    assert lines[-1].startswith("vispoly frames/s, 200-edge virtual office floor, exp1 physical")
+    assert lines[-1].startswith("vispoly frames/s, 200-edge virtual city block, exp1 physical")
     assert "x the sweep; ray cast" in out and "1 paths, 1 slots" in lines[-1]
     assert "frames/s, exp1" not in out and "memory" not in out
     assert png.stat().st_size > 10_000

@@ -223,7 +223,7 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
     per visibility polygon of the old sweep and of the index side by side (``queries`` random
     observers) with the ray casts of both in the detail, and Vis-Poly frames/s of ``paths``
     trials (``slots`` in lockstep, ``waypoints`` per path if given) in worlds whose virtual
-    environment is a generated office floor of ``frames_edges`` edges (default
+    environment is a generated city block of ``frames_edges`` edges (default
     :data:`~walker.analysis.scaling.FRAMES_EDGES`) and whose physical room is Exp 1's; ``plot``
     writes the figure of both (:func:`~walker.analysis.scaling.plot_scaling`).
     """
@@ -309,7 +309,7 @@ def _scaling_rows(exp1: World, edges, frames_edges, *, queries: int, repeats: in
         world = with_waypoints(sc.scaling_world(e, exp1.physical), waypoints)
         fps, n_frames = bench_frames(world, "vispoly", paths=paths, slots=slots, repeats=repeats)
         frames.append((world.virtual.n_static_segs, fps))
-        out.append(BenchRow(f"vispoly frames/s, {e:,}-edge virtual office floor, exp1 physical "
+        out.append(BenchRow(f"vispoly frames/s, {e:,}-edge virtual city block, exp1 physical "
                             "room, one core", fps, "frames/s", "≥ 50,000" if e == 10000 else "",
                             f"{n_frames} frames, {paths} paths, {slots} slots"))
     if plot is not None:

@@ -5,7 +5,7 @@ edge count) are measured with the plain kernels (the angular sweep over every ed
 :func:`walker.geometry.ray_cast`) and with :mod:`walker.geometry.visindex` side by side: µs per
 visibility polygon and per ray cast at random legal observers, each kernel called from a compiled
 loop with reused scratch (docs/visindex.md#speed). Vis-Poly's frames/s are measured on worlds whose
-virtual environment is a generated office floor and whose physical room is Exp 1's, with the
+virtual environment is a generated city block and whose physical room is Exp 1's, with the
 engine's own switch (:func:`walker.geometry.visindex.engine_index`).
 
 Timing is measured here, never asserted in tests. Every figure is the median of ``repeats`` runs
@@ -35,13 +35,12 @@ __all__ = ["SCALING_EDGES", "FRAMES_EDGES", "QueryTiming", "bench_queries", "sca
 SCALING_EDGES = (20, 200, 2000, 10000, 20000)
 """Static edge counts of the generated worlds of the scaling rows."""
 
-FRAMES_EDGES = (200, 2000, 10000)
-"""Edge counts of the generated virtual offices of the Vis-Poly frames/s rows (with the 20-edge
-worlds the index is off: those are the frames rows of Exp 1)."""
+FRAMES_EDGES = (200, 2000, 10000, 20000)
+"""Edge counts of the generated virtual city blocks of the Vis-Poly frames/s rows."""
 
 
 @njit  # not cached: numba's cache would not notice changes in the kernels it inlines
-def _sweep_loop(pts, segs, n, ns, out, fw, iw) -> int:
+def sweep_loop(pts, segs, n, ns, out, fw, iw) -> int:
     total = 0
     for q in range(pts.shape[0]):
         total += visibility_kernel_ws(pts[q, 0], pts[q, 1], segs, n, ns, out, fw, iw)
@@ -49,7 +48,7 @@ def _sweep_loop(pts, segs, n, ns, out, fw, iw) -> int:
 
 
 @njit
-def _index_loop(pts, ix, segs, n, ns, out, ws) -> int:
+def index_loop(pts, ix, segs, n, ns, out, ws) -> int:
     total = 0
     for q in range(pts.shape[0]):
         total += index_visibility(pts[q, 0], pts[q, 1], ix, segs, n, ns, out, ws)
@@ -57,7 +56,7 @@ def _index_loop(pts, ix, segs, n, ns, out, ws) -> int:
 
 
 @njit
-def _ray_loop(pts, dirs, segs, n) -> float:
+def ray_loop(pts, dirs, segs, n) -> float:
     total = 0.0
     for q in range(pts.shape[0]):
         total += ray_cast(pts[q, 0], pts[q, 1], dirs[q, 0], dirs[q, 1], segs, n)
@@ -65,7 +64,7 @@ def _ray_loop(pts, dirs, segs, n) -> float:
 
 
 @njit
-def _index_ray_loop(pts, dirs, ix, segs, n) -> float:
+def index_ray_loop(pts, dirs, ix, segs, n) -> float:
     total = 0.0
     for q in range(pts.shape[0]):
         total += index_ray_cast(pts[q, 0], pts[q, 1], dirs[q, 0], dirs[q, 1], ix, segs, n)
@@ -134,23 +133,25 @@ def bench_queries(kind: str, edges: int, *, queries: int = 2000, repeats: int = 
     return QueryTiming(
         kind=kind, edges=n, triangles=index.n_triangles, build_s=build_s,
         ring_vertices=float(np.mean(verts)),
-        sweep_us=_time(_sweep_loop, (pts[:few], segs, n, ns, out, fw, iw), len(pts[:few]),
+        sweep_us=_time(sweep_loop, (pts[:few], segs, n, ns, out, fw, iw), len(pts[:few]),
                        repeats),
-        index_us=_time(_index_loop, (pts, index.arrays, segs, n, ns, out, ws), queries, repeats),
-        ray_us=_time(_ray_loop, (pts[:many], dirs[:many], segs, n), many, repeats),
-        index_ray_us=_time(_index_ray_loop, (pts, dirs, index.arrays, segs, n), queries,
+        index_us=_time(index_loop, (pts, index.arrays, segs, n, ns, out, ws), queries, repeats),
+        ray_us=_time(ray_loop, (pts[:many], dirs[:many], segs, n), many, repeats),
+        index_ray_us=_time(index_ray_loop, (pts, dirs, index.arrays, segs, n), queries,
                            repeats),
     )
 
 
-def scaling_world(edges: int, physical: Environment, *, seed: int = 1) -> World:
-    """A world whose virtual environment is a generated office floor of ``edges`` static edges and
-    whose physical room is ``physical``'s geometry (the default path model and user)."""
+def scaling_world(edges: int, physical: Environment, *, kind: str = "city", seed: int = 1) -> World:
+    """A world whose virtual environment is a generated city block (or office floor) of ``edges``
+    static edges and whose physical room is ``physical``'s geometry (the default path model and
+    user). City blocks by default: the default waypoint paths (a free 1 m corridor, 0.7 m
+    clearance) get stuck in the small rooms of office floors, whose doors are 1 m wide."""
     from walker.files.worldfile import loads_world
 
-    text = world_yaml(big_environment("office", edges, seed=seed), physical.spec,
-                      name=f"office-{edges}")
-    return loads_world(text, source=f"<generated office floor, {edges} edges>")
+    text = world_yaml(big_environment(kind, edges, seed=seed), physical.spec,
+                      name=f"{kind}-{edges}")
+    return loads_world(text, source=f"<generated {kind}, {edges} edges>")
 
 
 def plot_scaling(timings: Sequence[QueryTiming], frames: Sequence[tuple[int, float]],
@@ -182,7 +183,7 @@ def plot_scaling(timings: Sequence[QueryTiming], frames: Sequence[tuple[int, flo
     ax.set_title("exact queries on generated worlds")
     if frames:
         bx.plot([e for e, _ in frames], [f for _, f in frames], "o-", c="tab:blue",
-                label="Vis-Poly, virtual office floor, Exp 1 physical room")
+                label="Vis-Poly, virtual city block, Exp 1 physical room")
         bx.axhline(50_000, c="0.5", lw=0.8)
         bx.text(frames[0][0], 53_000, "50,000 frames/s", color="0.4")
     bx.set_ylabel("frames/s (batched, one core)")

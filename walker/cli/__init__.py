@@ -156,8 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="static edges of the generated worlds of the scaling rows' queries "
                         "(default: 20,200,2000,10000,20000)")
     p.add_argument("--frames-edges", type=_edge_counts, default=None, metavar="N,N,...",
-                   help="static edges of the generated virtual offices of the scaling rows' "
-                        "Vis-Poly frames/s (default: 200,2000,10000)")
+                   help="static edges of the generated virtual city blocks of the scaling "
+                        "rows' Vis-Poly frames/s (default: 200,2000,10000,20000)")
     p.add_argument("--queries", type=_positive_int, default=2000, metavar="N",
                    help="random observers per world of the scaling rows (default: %(default)s)")
     p.add_argument("--plot", default=None, metavar="PNG",
