@@ -9,7 +9,7 @@ Floors (a module may import its own floor and those below it):
 3. the plugins: ``walker.paths``, ``walker.resets``, ``walker.controllers`` (controllers never see
    physics or the frame loop)
 4. ``walker.files.worldfile`` (it checks settings against the plugins' parameter tables),
-   ``walker.files.worldgen``, ``walker.simulation``
+   ``walker.files.bundle``, ``walker.files.worldgen``, ``walker.simulation``
 5. ``walker.files.studyfile``, ``walker.files.trace``, ``walker.analysis``, ``walker.pictures``
 6. ``walker.cli``, ``walker`` (the front door)
 
@@ -29,7 +29,7 @@ FLOORS = [
      "walker.files", "walker.files.yamlfile", "walker.files.worldcheck", "walker.files.atomic"),
     ("walker.geometry.visibility", "walker.geometry.potential"),
     ("walker.paths", "walker.resets", "walker.controllers"),
-    ("walker.files.worldfile", "walker.files.worldgen", "walker.simulation"),
+    ("walker.files.worldfile", "walker.files.worldgen", "walker.files.bundle", "walker.simulation"),
     ("walker.files.studyfile", "walker.files.trace", "walker.analysis", "walker.pictures"),
     ("walker.cli", "walker"),
 ]

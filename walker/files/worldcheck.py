@@ -215,6 +215,7 @@ class GeometryReader(Reader):
             pts, rows = _read_xy(p)
         except ValueError as e:
             self.fail(node, key, f"{what} {show(rel)} {e}")
+        self.files_read.append(p)
         return p, pts, rows
 
     def check_path_file(self, free, fnode: Node, pts: np.ndarray, rows: list[int]) -> None:

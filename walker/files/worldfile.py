@@ -472,6 +472,11 @@ def loads_world(text: str | bytes, *, source: str | os.PathLike | None = None,
     ...
     walker.errors.WorldError: w.yaml:1 schema: unsupported schema version 2; expected 1 ...
     """
+    return _loads(text, source, base_dir)[0]
+
+
+def _loads(text: str | bytes, source: str | os.PathLike | None,
+           base_dir: str | os.PathLike | None) -> tuple[World, WorldReader]:
     src = None if source is None else str(source)
     if isinstance(text, bytes | bytearray):
         text = decode(bytes(text), src)
@@ -487,7 +492,8 @@ def loads_world(text: str | bytes, *, source: str | os.PathLike | None = None,
     src_path = None if source is None else Path(source)
     root = parse_tree(text, src)
     reader = WorldReader(src, None if base_dir is None else Path(os.path.abspath(base_dir)))
-    return reader.world(root, src_path.stem if src_path and src_path.stem else "world", src_path)
+    name = src_path.stem if src_path and src_path.stem else "world"
+    return reader.world(root, name, src_path), reader
 
 
 def load_world(source: str | os.PathLike | Mapping, *,
@@ -512,6 +518,18 @@ def load_world(source: str | os.PathLike | Mapping, *,
         root = tree_from_object(source, None)
         reader = WorldReader(None, None if base_dir is None else Path(os.path.abspath(base_dir)))
         return reader.world(root, str(source.get("name", "world")) or "world", None)
+    return _read_world_file(source)[0]
+
+
+def world_files(path: str | os.PathLike) -> list[Path]:
+    """The world file at ``path`` and every file it names (CSVs, included files), in reading
+    order, after loading and validating the world: what a remote worker needs
+    (:mod:`walker.files.bundle`)."""
+    _, reader = _read_world_file(path)
+    return [Path(os.path.abspath(path)), *dict.fromkeys(reader.files_read)]
+
+
+def _read_world_file(source: str | os.PathLike) -> tuple[World, WorldReader]:
     p = Path(source)
     src = str(source)
     try:
@@ -526,7 +544,7 @@ def load_world(source: str | os.PathLike | Mapping, *,
         raise WorldError(f"{what}; expected a world file (.yaml)", path=src)
     if st.st_size > MAX_FILE_BYTES:
         raise too_big(st.st_size, src)
-    return loads_world(decode(data, src), source=src, base_dir=p.parent)
+    return _loads(decode(data, src), src, p.parent)
 
 
 def bundled_worlds() -> dict[str, Path]:

@@ -323,6 +323,8 @@ class Reader:
     def __init__(self, src: str | None, base_dir: Path | None) -> None:
         self.src = src
         self.base_dir = base_dir
+        self.files_read: list[Path] = []
+        """Every other file read while reading this one (absolute paths, in reading order)."""
 
     def fail(self, node: Node | None, key: str | None, reason: str) -> NoReturn:
         raise _world_error(reason, path=self.src, line=None if node is None else node.line,

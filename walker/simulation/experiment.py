@@ -32,6 +32,7 @@ import numpy as np
 
 from walker.errors import ConfigError, SamplingError, WalkerError
 from walker.files.atomic import atomic_write
+from walker.files.bundle import WorldBundle, bundle_world, materialise
 from walker.params import Scalar
 from walker.simulation.sim import RESULT_FIELDS, BatchSimulation, SimOptions, TrialResult
 
@@ -129,6 +130,8 @@ def _sha256(path: str) -> str:
 @dataclass(frozen=True, slots=True)
 class _Task:
     world_file: str
+    """As the study names it (messages only: workers load ``bundle``)."""
+    bundle: WorldBundle
     controller: ControllerSpec
     seed: int
     paths: tuple[int, ...]
@@ -136,26 +139,30 @@ class _Task:
     variant: tuple[tuple[str, object], ...] = ()
 
 
-_WORLDS: dict[str, object] = {}  # per-process cache of loaded worlds (workers load each once)
+# per-process caches: workers unpack and load each world once
+_WORLDS: dict[object, object] = {}
 
 
-def _load(world_file: str, variant: tuple[tuple[str, object], ...] = ()):
+def _load(source: str | WorldBundle, variant: tuple[tuple[str, object], ...] = ()):
+    """The world of a file path (the submitting process) or of a bundle (a worker, which may
+    share no disk with it: docs/model.md#clusters), with ``variant`` applied."""
     from walker.files.variants import apply_variant
     from walker.files.worldfile import load_world
 
-    if world_file not in _WORLDS:
-        _WORLDS[world_file] = load_world(world_file)
-    if not variant:
-        return _WORLDS[world_file]
-    key = (world_file, variant)
+    key = source.digest if isinstance(source, WorldBundle) else source
     if key not in _WORLDS:
-        _WORLDS[key] = apply_variant(_WORLDS[world_file], variant)
-    return _WORLDS[key]
+        path = materialise(source) if isinstance(source, WorldBundle) else source
+        _WORLDS[key] = load_world(path)
+    if not variant:
+        return _WORLDS[key]
+    if (key, variant) not in _WORLDS:
+        _WORLDS[key, variant] = apply_variant(_WORLDS[key], variant)
+    return _WORLDS[key, variant]
 
 
 def _run_task(task: _Task) -> list[TrialResult]:
     """Run one task; a failure becomes failed results (with the reason), never a lost study."""
-    world = _load(task.world_file, task.variant)
+    world = _load(task.bundle, task.variant)
     try:
         controller, policy = task.controller.build(world)
         sim = BatchSimulation(world, controller, policy, seed=task.seed,
@@ -291,6 +298,7 @@ def _tasks(study: Study, done, slots: int) -> list[_Task]:
     tasks = []
     for wf in study.worlds:
         world = _load(wf)
+        bundle = bundle_world(wf)  # what a worker loads: it may share no disk with us
         for variant in study.variants():
             label = variant_label(world.label, variant)
             for n in study.users or (world.user.count,):
@@ -300,8 +308,8 @@ def _tasks(study: Study, done, slots: int) -> list[_Task]:
                     todo = [p for p in range(study.paths)
                             if any((label, c.label, n, p, u) not in done for u in range(n))]
                     for i in range(0, len(todo), slots):
-                        tasks.append(_Task(wf, c, study.seed, tuple(todo[i : i + slots]),
-                                           options, variant))
+                        tasks.append(_Task(wf, bundle, c, study.seed,
+                                           tuple(todo[i : i + slots]), options, variant))
     return tasks
 
 

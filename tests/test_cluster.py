@@ -1,0 +1,152 @@
+"""Tasks carry the world itself (docs/model.md#clusters): bundles of the world file and every file
+it names, checked by hash, and a real Dask scheduler and worker started in folders of their own."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from walker.errors import WorldError
+from walker.files.bundle import WorldBundle, bundle_world, materialise
+from walker.files.worldfile import load_world, world_files
+from walker.simulation.experiment import ControllerSpec, Study, run_study
+
+WALL_CLOCK = {"wall_time_s"}
+
+LAB_WORLD = """\
+schema: 1
+name: lab
+physical:
+  boundary: [[-3, -3], [3, -3], [3, 3], [-3, 3]]
+  obstacles:
+    - [[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]]
+  moving_obstacles:
+    - motion: trajectory
+      trajectory: ../common-csv/visitor.csv
+      radius_m: 0.3
+      loop: true
+virtual:
+  boundary: [[-8, -8], [8, -8], [8, 8], [-8, 8]]
+path:
+  model: file
+  file: paths/route.csv
+"""
+
+
+def lab(tmp_path: Path) -> Path:
+    """A world in lab/ that names a CSV below it and one beside its folder."""
+    (tmp_path / "lab" / "paths").mkdir(parents=True)
+    (tmp_path / "common-csv").mkdir()
+    (tmp_path / "lab" / "paths" / "route.csv").write_text(
+        "x,y\n0,0\n5,0\n5,5\n-5,5\n-5,-5\n4,-6\n")
+    rows = [f"{-2 + 0.01 * i:.2f},-2" for i in range(400)]
+    (tmp_path / "common-csv" / "visitor.csv").write_text("\n".join(rows) + "\n")
+    world = tmp_path / "lab" / "lab.yaml"
+    world.write_text(LAB_WORLD)
+    return world
+
+
+def comparable(rows):
+    return [{k: v for k, v in r.items() if k not in WALL_CLOCK} for r in rows]
+
+
+def test_world_files_names_every_file_the_world_reads(tmp_path):
+    world = lab(tmp_path)
+    assert world_files(world) == [world, tmp_path / "lab" / "paths" / "route.csv",
+                                  tmp_path / "common-csv" / "visitor.csv"]
+
+
+def test_a_bundle_unpacks_elsewhere_into_the_same_world(tmp_path):
+    world = lab(tmp_path)
+    bundle = bundle_world(world)
+    assert [rel for rel, _, _ in bundle.files] == [
+        "lab/lab.yaml", "lab/paths/route.csv", "common-csv/visitor.csv"]
+    for _, data, sha in bundle.files:
+        assert hashlib.sha256(data).hexdigest() == sha
+    shutil.rmtree(tmp_path / "lab")  # the worker's machine has none of the files
+    shutil.rmtree(tmp_path / "common-csv")
+    path = materialise(bundle, tmp_path / "cache")
+    assert path == tmp_path / "cache" / bundle.digest / "lab" / "lab.yaml"
+    assert materialise(bundle, tmp_path / "cache") == path  # a second unpack keeps the files
+    again = load_world(path)
+    assert again.name == "lab"
+    assert again.physical.moving_obstacles[0].trajectory.shape == (400, 2)
+
+
+def test_a_corrupted_bundle_is_refused(tmp_path):
+    bundle = bundle_world(lab(tmp_path))
+    rel, data, sha = bundle.files[1]
+    bad = WorldBundle((bundle.files[0], (rel, data.replace(b"5,5", b"5,6"), sha),
+                       bundle.files[2]))
+    with pytest.raises(WorldError, match="route.csv.*does not match its SHA-256"):
+        materialise(bad, tmp_path / "cache")
+
+
+def test_a_stale_cache_file_is_rewritten(tmp_path):
+    bundle = bundle_world(lab(tmp_path))
+    path = materialise(bundle, tmp_path / "cache")
+    path.write_text("schema: 1\n")  # left half-written or tampered with
+    assert materialise(bundle, tmp_path / "cache").read_text() == LAB_WORLD
+
+
+def _start(cmd: list[str], cwd: Path) -> subprocess.Popen:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+
+
+def _address(scheduler_file: Path, proc: subprocess.Popen, timeout_s: float = 60.0) -> str:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if scheduler_file.exists():
+            try:
+                return json.loads(scheduler_file.read_text())["address"]
+            except (ValueError, KeyError):
+                pass
+        if proc.poll() is not None:
+            pytest.fail("the dask scheduler exited at start")
+        time.sleep(0.2)
+    pytest.fail("the dask scheduler did not start")
+
+
+def test_real_scheduler_and_worker_in_other_folders_equal_the_serial_run(tmp_path, monkeypatch):
+    pytest.importorskip("dask.distributed")
+    dask = Path(sys.executable).with_name("dask")
+    if not dask.exists():
+        pytest.skip("the dask command is not installed beside this Python")
+    lab(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    study = Study(worlds=("lab/lab.yaml",),  # relative: meaningless in the worker's folder
+                  controllers=(ControllerSpec(name="vispoly"), ControllerSpec(name="arc")),
+                  paths=3, seed=5)
+    serial = run_study(study, tmp_path / "serial", workers=1, slots=2)
+    assert len(serial) == 6 and all(r["status"] == "ok" for r in serial)
+
+    for folder in ("sched", "work"):
+        (tmp_path / folder).mkdir()
+    sfile = tmp_path / "sched" / "scheduler.json"
+    procs = [_start([str(dask), "scheduler", "--port", "0", "--no-dashboard",
+                     "--scheduler-file", str(sfile)], tmp_path / "sched")]
+    try:
+        address = _address(sfile, procs[0])
+        procs.append(_start([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
+                             "--no-dashboard", "--local-directory", str(tmp_path / "work")],
+                            tmp_path / "work"))
+        remote = run_study(study, tmp_path / "remote", scheduler=address, slots=2)
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs[::-1]:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    assert comparable(remote) == comparable(serial)
