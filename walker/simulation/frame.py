@@ -37,7 +37,9 @@ __all__ = [
     "MODE_RESET",
     "SYNC_FRAME",
     "SYNC_PATH",
+    "SYNC_USER",
     "prepare_frame",
+    "place_users",
     "advance_moving",
     "place_moving",
     "apply_motion",
@@ -51,6 +53,7 @@ MODE_RESET = 1
 SYNC_FRAME = 0  # obstacle advances one track point per frame, pauses at resets (docs/model.md#moving-pause)
 _MOVING = ObjectKind.MOVING  # numba sees module ints as constants
 SYNC_PATH = 1  # obstacle is where the track says after the user's consumed entries (docs/model.md#orca)
+SYNC_USER = 2  # another user's body: the simulation puts it where that user is (place_users)
 
 TRACE_COLUMNS = (
     "frame", "t_s", "phys_x", "phys_y", "phys_heading_rad", "virt_x", "virt_y",
@@ -117,6 +120,8 @@ def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, 
         if not live[b]:
             continue
         for k in range(tracks.shape[1]):
+            if sync[k] == SYNC_USER:
+                continue
             old_centres[b, k, 0] = centres[b, k, 0]
             old_centres[b, k, 1] = centres[b, k, 1]
             n = track_len[b, k]
@@ -145,6 +150,29 @@ def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, 
 
 
 @njit(cache=True)
+def place_users(live, phys, others, present, park_x, park_y, centres, old_centres, k0, set_old):
+    """Put the other users' bodies of every live slot where those users are now (slot
+    ``others[b, j]`` is body ``k0 + j`` of slot b); a user who has left is parked far outside the
+    room. With ``set_old`` the bodies' previous centres are kept as ``old_centres`` first (the
+    pymunk step moves them from there)."""
+    for b in range(live.shape[0]):
+        if not live[b]:
+            continue
+        for j in range(others.shape[1]):
+            k = k0 + j
+            if set_old:
+                old_centres[b, k, 0] = centres[b, k, 0]
+                old_centres[b, k, 1] = centres[b, k, 1]
+            o = others[b, j]
+            if present[o]:
+                centres[b, k, 0] = phys[o, 0]
+                centres[b, k, 1] = phys[o, 1]
+            else:
+                centres[b, k, 0] = park_x
+                centres[b, k, 1] = park_y
+
+
+@njit(cache=True)
 def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_static_ring_vertices):
     """Rewrite the moving obstacles' polygons of every live slot (docs/model.md#moving-obstacles)."""
     for b in range(live.shape[0]):
@@ -170,14 +198,15 @@ def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_st
 
 
 @njit(cache=True)
-def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt,
-                 old_phys, old_virt, dt):
+def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn, phys,
+                 virt, old_phys, old_virt, dt):
     """Pose update of every live slot (docs/model.md#gains).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
     (turning frames), then on walking frames the curvature rate turns it ``curv·dt`` before the
     step of ``g_trans·|Δp|`` along the new heading. Reset mode: the physical heading turns
-    ``reset_gain·dθ`` and the virtual pose stays frozen (docs/model.md#reset-execution).
+    ``reset_gain·dθ + reset_turn`` (the freeze-turn's fixed turn per frame) and the virtual pose
+    stays frozen (docs/model.md#reset-execution).
     """
     for b in range(live.shape[0]):
         if not live[b]:
@@ -200,7 +229,7 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, p
             virt[b, 1] = entry[b, 1]
             virt[b, 2] = wrap_angle(entry[b, 2])
         else:
-            th += reset_gain[b] * dth
+            th += reset_gain[b] * dth + reset_turn[b]
             if dpos != 0.0:
                 phys[b, 0] += dpos * math.cos(th)
                 phys[b, 1] += dpos * math.sin(th)
@@ -211,8 +240,9 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, p
 def finish_frame(
     live, mode, flag, post_dyn, cursor, n_entries, q_pos, q_len, from_path, entry, prev,
     phys, virt, old_phys, old_virt, touch, body, corner_normal, radius_m, segs, seg_obj, obj_kind,
-    ring_xy, ring_off, n_segs, n_rings, n_static_segs, trigger_m, frames, reset_frames, undone,
-    vdist, pdist, stall, colliding, collisions, collision_frames, start, done,
+    ring_xy, ring_off, n_segs, n_rings, n_static_segs, n_solid_segs, n_solid_rings, trigger_m,
+    frames, reset_frames, undone, vdist, pdist, stall, colliding, collisions, collision_frames,
+    start, done,
 ):
     """After the physics step: undo, consume, trigger, count contact (docs/model.md#contact).
 
@@ -221,7 +251,8 @@ def finish_frame(
       centre path crosses one of their edges); moving obstacles never undo a step, since undoing
       it cannot move the user out of their way (docs/model.md#contact). Otherwise the authors'
       check: the centre path crosses an edge or the centre ends at an illegal position (inside a
-      wall or any obstacle, moving ones included).
+      wall or any obstacle, moving ones included: the first ``n_solid_segs`` edges and
+      ``n_solid_rings`` rings). Other users' bodies, which come last, never undo a step.
     * A reset flagged in an earlier frame starts now (``start[b]``): the user has taken one more
       step first, as in the authors' loop. A reset forced by an undo starts in the undo frame
       itself, from the restored pose: the authors' pose update sets the trigger flag and their
@@ -233,7 +264,8 @@ def finish_frame(
     * Otherwise, when the buffer touches physical geometry (pymunk sensor contact) the nearest
       physical object decides: within ``trigger_m`` and the user heading into its nearest edge
       (heading·n < 0, n its facing normal: from the nearest point with ``corner_normal``, else the
-      edge line's), or the object moving, flags a reset for the next frame.
+      edge line's), or the object moving (a moving obstacle or another user), flags a reset for
+      the next frame.
     * Contact: ``colliding[b]`` is whether the body overlaps any physical geometry (moving
       obstacles included) at the end of the frame; ``collision_frames`` counts such frames and
       ``collisions`` the runs of them (contact events).
@@ -258,8 +290,8 @@ def finish_frame(
             # the centre can have crossed an edge only if that edge is within the step's length
             n_cross = n_static_segs if moved and math.hypot(px - ox, py - oy) >= clear_static else 0
         else:
-            bad = not is_legal(px, py, ring_xy[b], ring_off, n_rings)
-            n_cross = n_segs if moved else 0
+            bad = not is_legal(px, py, ring_xy[b], ring_off, n_solid_rings)
+            n_cross = n_solid_segs if moved else 0
         if not bad:
             for i in range(n_cross):
                 if segments_intersect(ox, oy, px, py, segs[b, i, 0], segs[b, i, 1],
@@ -305,7 +337,7 @@ def finish_frame(
                 nx, ny = facing_normal(fx, fy, segs[b, s, 0], segs[b, s, 1], segs[b, s, 2],
                                        segs[b, s, 3], corner_normal)
                 facing = math.cos(phys[b, 2]) * nx + math.sin(phys[b, 2]) * ny < 0.0
-                if facing or obj_kind[obj] == _MOVING:
+                if facing or obj_kind[obj] >= _MOVING:  # a moving obstacle or another user
                     flag[b] = True
         if mode[b] == MODE_RESET:
             reset_frames[b] += 1
@@ -314,9 +346,10 @@ def finish_frame(
 
 @njit(cache=True)
 def start_resets(
-    slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain, resets,
-    reset_frames, n_turn_frames, turn_step, antiparallel_fix, post_dyn, post_dyn_frames,
-    dyn_nearest, pause_v, pause_v_frames, pause_p, pause_p_frames, cool_p, stall,
+    slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain,
+    reset_turn, freeze, resets, reset_frames, n_turn_frames, turn_step, antiparallel_fix,
+    post_dyn, post_dyn_frames, dyn_nearest, pause_v, pause_v_extra, pause_p, pause_p_extra,
+    cool_p, stall,
 ):
     """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution).
 
@@ -328,6 +361,10 @@ def start_resets(
     (docs/differences.md#antiparallel). Moving obstacles pause (virtual: the frozen window;
     physical: longer, docs/model.md#moving-pause); a physical one that has just stood still for its
     longest run walks on first (``cool_p``, see :func:`advance_moving`).
+
+    With ``freeze`` (the freeze-turn, docs/model.md#freeze) the virtual world holds still instead:
+    the user turns physically the short way to the target at the turn speed (``reset_turn`` per
+    reset frame, in ``ceil(|a|/δ)`` frames), and every queued entry is the frozen virtual pose.
     """
     for i in range(slots.shape[0]):
         b = slots[i]
@@ -338,21 +375,31 @@ def start_resets(
         a = signed_angle(hx, hy, dx, dy)
         if antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
             a = math.pi
-        sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
-        c = -sa * (2.0 * math.pi - abs(a))
-        reset_gain[b] = abs(c) / (2.0 * math.pi)
-        sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
-        # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
-        h = virt[b, 2]
-        n = n_turn_frames
-        queue[b, n, 2] = h
-        for k in range(1, n + 1):
-            h = h - sc * turn_step
-            h = h % (2.0 * math.pi)
-            queue[b, n - k, 2] = h
-        for j in range(n + 1):
-            queue[b, j, 0] = virt[b, 0]
-            queue[b, j, 1] = virt[b, 1]
+        if freeze:
+            n = max(1, int(math.ceil(abs(a) / turn_step - 1e-12)))
+            reset_gain[b] = 0.0
+            reset_turn[b] = a / n
+            for j in range(n + 1):
+                queue[b, j, 0] = virt[b, 0]
+                queue[b, j, 1] = virt[b, 1]
+                queue[b, j, 2] = virt[b, 2]
+        else:
+            sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+            c = -sa * (2.0 * math.pi - abs(a))
+            reset_gain[b] = abs(c) / (2.0 * math.pi)
+            reset_turn[b] = 0.0
+            sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
+            # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
+            h = virt[b, 2]
+            n = n_turn_frames
+            queue[b, n, 2] = h
+            for k in range(1, n + 1):
+                h = h - sc * turn_step
+                h = h % (2.0 * math.pi)
+                queue[b, n - k, 2] = h
+            for j in range(n + 1):
+                queue[b, j, 0] = virt[b, 0]
+                queue[b, j, 1] = virt[b, 1]
         q_pos[b] = 0
         q_len[b] = n + 1
         mode[b] = MODE_RESET
@@ -363,7 +410,7 @@ def start_resets(
         if dyn_nearest[i]:
             post_dyn[b] = post_dyn_frames
         for k in range(pause_v.shape[1]):
-            pause_v[b, k] = pause_v_frames
+            pause_v[b, k] = n + pause_v_extra
         for k in range(pause_p.shape[1]):
             if cool_p[b, k] == 0:
-                pause_p[b, k] = pause_p_frames
+                pause_p[b, k] = n + pause_p_extra
