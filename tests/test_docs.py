@@ -448,7 +448,8 @@ def test_every_bundled_plugin_and_parameter_is_documented(name, kind):
     assert hooks.missing_sections(text, name) == []
     page = hooks.expand(text, name)
     for cls_name, cls in hooks.bundled(kind).items():
-        section = page.split(f"(`{cls_name}`)", 1)[1].split("\n## ", 1)[0]
+        heading = next(h for h in re.findall(r"^## .*$", page, re.M) if f"(`{cls_name}`)" in h)
+        section = page.split(heading + "\n", 1)[1].split("\n## ", 1)[0]
         if kind == "controller":
             assert f"Default reset policy: `{cls.default_reset}`" in section
         for p in cls.PARAMS.values():

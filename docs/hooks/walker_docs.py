@@ -78,7 +78,9 @@ def params_table(kind: str, name: str) -> str:
     rows = ["| parameter | default | values | meaning | source |", "|---|---|---|---|---|"]
     for p in cls.PARAMS.values():
         unit = f" {p.unit}" if p.unit else ""
-        rows.append(f"| `{p.name}` | {_default(p.default)}{unit} | {_cell(p.expected())} | "
+        # Param.expected() calls a free-form string "a number"; the table says what it is
+        values = "a string" if p.kind is str and p.choices is None else p.expected()
+        rows.append(f"| `{p.name}` | {_default(p.default)}{unit} | {_cell(values)} | "
                     f"{_cell(p.doc)} | {_doc_links(_cell(p.cite))} |")
     return "\n".join(head + rows)
 
