@@ -277,6 +277,10 @@ def test_compare_tests_any_metric(tmp_path, capsys):
             if d["controller"] == "none"]
     assert none[0]["median"] == 0.0  # no redirection injects nothing
     assert (out / "boxplot-injected_rotation_deg.png").stat().st_size > 0
+    for row in read_trials(out / "trials.csv"):  # every number is written as a plain number
+        for name, text in row.items():
+            if name not in ("world", "controller", "reset_policy", "status"):
+                float(text)
     capsys.readouterr()
     assert main(["compare", "worlds/empty-square.yaml", "--paths", "1", "--metric", "resets_pm",
                  "--out", str(tmp_path / "n")]) == 2

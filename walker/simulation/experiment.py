@@ -194,8 +194,8 @@ def _failed(world: str, task: _Task, reason: str) -> list[TrialResult]:
 
 # --- the results file --------------------------------------------------------------------------
 def _format(value) -> str:
-    if isinstance(value, float):
-        return repr(value)
+    if isinstance(value, float):  # numpy's float64 too, whose repr is 'np.float64(1.0)'
+        return repr(float(value))
     return str(value)
 
 
