@@ -441,13 +441,38 @@ def _hooks():
     return module
 
 
+def _expanded(hooks, name: str) -> str:
+    """The page as the site shows it; what the hooks had to generate for it is reported as a
+    warning (visible with -ra), not a failure: code merged before its page is updated keeps the
+    site building and complete, and the warning says what to write."""
+    import warnings
+
+    hooks.STAND_INS.clear()
+    page = hooks.expand((DOCS / name).read_text(encoding="utf-8"), name)
+    if hooks.STAND_INS:
+        warnings.warn(f"docs/{name}: {'; '.join(hooks.STAND_INS)}", stacklevel=2)
+    return page
+
+
+def _table(page: str, head: str) -> list[str]:
+    return page.split(head, 1)[1].split("\n\n", 1)[0].strip("\n").splitlines()[1:]
+
+
 @pytest.mark.parametrize("name,kind", [("controllers.md", "controller"), ("resets.md", "reset")])
 def test_every_bundled_plugin_and_parameter_is_documented(name, kind):
     hooks = _hooks()
-    text = (DOCS / name).read_text(encoding="utf-8")
-    assert hooks.missing_sections(text, name) == []
-    page = hooks.expand(text, name)
-    for cls_name, cls in hooks.bundled(kind).items():
+    page = _expanded(hooks, name)
+    classes = hooks.bundled(kind)
+    overview = {re.match(r"^\| `(\w+)` \|", r).group(1): r
+                for r in _table(page, hooks.OVERVIEW_HEAD[kind])}
+    assert sorted(overview) == sorted(classes), "the overview table lists the bundled ones"
+    for cls_name, cls in classes.items():
+        users = [n for n, c in hooks.bundled("controller").items() if c.default_reset == cls_name]
+        last = overview[cls_name].split(" | ")[-1].rstrip("|").strip()
+        if kind == "controller":
+            assert last == f"`{cls.default_reset}`", cls_name
+        else:
+            assert last == ", ".join(f"`{n}`" for n in users), cls_name
         heading = next(h for h in re.findall(r"^## .*$", page, re.M) if f"(`{cls_name}`)" in h)
         section = page.split(heading + "\n", 1)[1].split("\n## ", 1)[0]
         if kind == "controller":
@@ -458,11 +483,38 @@ def test_every_bundled_plugin_and_parameter_is_documented(name, kind):
             assert hooks._default(p.default) in row
 
 
+def test_a_plugin_or_command_without_its_section_gets_one_generated():
+    """What the code adds before the pages do is still on the site (from its docstring); a row
+    for something that no longer exists fails."""
+    hooks = _hooks()
+    for name, kind in (("controllers.md", "controller"), ("resets.md", "reset")):
+        text = (DOCS / name).read_text(encoding="utf-8")
+        first = next(iter(hooks.bundled(kind)))
+        cut = text.replace(f"<!-- walker:params {kind} {first} -->", "")
+        cut = "\n".join(r for r in cut.splitlines() if not r.startswith(f"| `{first}` |"))
+        hooks.STAND_INS.clear()
+        page = hooks.expand(cut, name)
+        assert len(hooks.STAND_INS) == 2, hooks.STAND_INS
+        assert f"\n## {first} (`{first}`)\n" in page
+        assert any(r.startswith(f"| `{first}` |") for r in _table(page, hooks.OVERVIEW_HEAD[kind]))
+        stale = text.replace(hooks.OVERVIEW_HEAD[kind] + "\n|---|---|---|",
+                             hooks.OVERVIEW_HEAD[kind] + "\n|---|---|---|\n| `gone` | x | |")
+        with pytest.raises(hooks.DocsError, match="not bundled"):
+            hooks.expand(stale, name)
+    text = (DOCS / "cli.md").read_text(encoding="utf-8").replace("<!-- walker:cli list -->", "")
+    page = hooks.expand(text, "cli.md")
+    assert "\n## walker list\n" in page.rsplit("## walker plot-world", 1)[1]
+    text = (DOCS / "metrics.md").read_text(encoding="utf-8")
+    page = hooks.expand("\n".join(r for r in text.splitlines() if not r.startswith("| `seed` |")),
+                        "metrics.md")
+    assert "| `seed` | | (not described here yet" in page
+    with pytest.raises(hooks.DocsError, match="does not have"):
+        hooks.expand(text.replace("| `seed` |", "| `gone` | | x |\n| `seed` |"), "metrics.md")
+
+
 def test_every_command_and_option_is_documented():
     hooks = _hooks()
-    text = (DOCS / "cli.md").read_text(encoding="utf-8")
-    assert hooks.missing_sections(text, "cli.md") == []
-    page = hooks.expand(text, "cli.md")
+    page = _expanded(hooks, "cli.md")
     for name, parser in hooks.commands().items():
         section = page.split(f"## walker {name}\n", 1)[1].split("\n## ", 1)[0]
         for action in parser._actions:
@@ -473,12 +525,33 @@ def test_every_command_and_option_is_documented():
                 assert f"`{action.metavar or action.dest}`" in section, f"walker {name} {action.dest}"
 
 
+def test_every_path_model_and_parameter_is_documented():
+    from walker.defaults import PATH_MODEL_PARAMS
+    from walker.paths import PATH_MODELS
+
+    hooks = _hooks()
+    rows = _table(_expanded(hooks, "world-format.md"), "| model | key | default | values | meaning |")
+    model = None
+    found = set()
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split(" | ")]
+        model = cells[0].strip("`") or model
+        found.add((model, cells[1].strip("`")))
+    for name in PATH_MODELS:
+        want = {(name, p) for p in PATH_MODEL_PARAMS.get(name, {})} or {(name, "(no parameters)")}
+        assert want <= found, f"path model {name}: {sorted(want - found)}"
+
+
 def test_metrics_table_lists_every_trials_csv_column_in_order():
     from walker.simulation.sim import RESULT_FIELDS
 
+    hooks = _hooks()
     text = (DOCS / "metrics.md").read_text(encoding="utf-8")
-    table = text.split("| column | unit | meaning |", 1)[1].split("\n\n", 1)[0]
-    columns = re.findall(r"^\| `(\w+)` \|", table, re.M)
+    written = re.findall(r"^\| `(\w+)` \|", text.split(hooks.COLUMNS_HEAD, 1)[1].split("\n\n", 1)[0],
+                         re.M)
+    assert written == [f for f in RESULT_FIELDS if f in written], "the page's rows are in file order"
+    columns = [re.match(r"^\| `(\w+)` \|", r).group(1)
+               for r in _table(_expanded(hooks, "metrics.md"), hooks.COLUMNS_HEAD)]
     assert tuple(columns) == RESULT_FIELDS
 
 

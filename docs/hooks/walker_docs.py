@@ -2,10 +2,19 @@
 
 * Tables generated from the code, so that they cannot drift from it: a page line
   ``<!-- walker:params controller NAME -->`` or ``<!-- walker:params reset NAME -->`` becomes the
-  parameter table of that bundled controller or reset policy (from its ``PARAMS``), and
+  parameter table of that bundled controller or reset policy (from its ``PARAMS``),
   ``<!-- walker:cli COMMAND -->`` the usage and option table of ``walker COMMAND`` (from the
-  argparse parser, :func:`walker.cli.build_parser`). A bundled controller, reset policy or
-  command without its line on its page fails the build, so a new one cannot go undocumented.
+  argparse parser, :func:`walker.cli.build_parser`), ``<!-- walker:paths -->`` the table of
+  every path model's parameters (``walker.defaults.PATH_MODEL_PARAMS``). The overview tables of
+  controllers.md and resets.md get their "default reset" / "used by default by" column from the
+  code.
+* Nothing the code adds can go missing from the site: a bundled controller, reset policy or
+  command without its line on its page gets a section generated at the end of the page (from
+  the first paragraph of its docstring, or the command's description) and a row in the page's
+  overview table, and a column of ``trials.csv`` (``RESULT_FIELDS``) that the table of
+  metrics.md lacks gets a row in its place. The build logs each such stand-in, so that someone
+  writes the page's own text for it; a row for a controller, policy or column that no longer
+  exists fails the build.
 * ``<!-- walker:include FILE.md -->`` shows a Markdown file of the repository outside docs/
   (the committed results ``media/paper/paper.md``) in a page, its headings moved down.
 * The pictures of the repository's ``media/`` folder (PNG and GIF files) that a page links to
@@ -30,6 +39,10 @@ _PARAMS = re.compile(r"^<!-- walker:params (controller|reset) ([\w-]+) -->$", re
 _CLI = re.compile(r"^<!-- walker:cli ([\w-]+) -->$", re.M)
 _LINK = re.compile(r"(\]\()([^)\s]+)(\))")
 _INCLUDE = re.compile(r"^<!-- walker:include ([\w./-]+\.md) -->$", re.M)
+_PATHS = re.compile(r"^<!-- walker:paths -->$", re.M)
+COLUMNS_HEAD = "| column | unit | meaning |"
+STAND_INS: list[str] = []
+"""What :func:`expand` generated because the page lacked it (logged by the build)."""
 
 
 class DocsError(Exception):
@@ -89,6 +102,122 @@ def _doc_links(text: str) -> str:
     """``docs/<page>.md#<anchor>`` in a citation becomes a link to that page (from a page of docs/)."""
     return re.sub(r"\bdocs/([\w/-]+\.md)(#[\w-]+)?", lambda m: f"[{m.group(0)}]({m.group(1)}"
                   f"{m.group(2) or ''})", text)
+
+
+def _summary(obj: object) -> str:
+    """The first paragraph of a docstring as Markdown (``code`` → `code`, roles dropped)."""
+    doc = (getattr(obj, "__doc__", None) or "").strip().split("\n\n", 1)[0]
+    doc = re.sub(r":\w+:`~?([^`]+)`", r"`\1`", " ".join(doc.split()))
+    return _doc_links(doc.replace("``", "`"))
+
+
+OVERVIEW_HEAD = {"controller": "| name | what | default reset |",
+                 "reset": "| name | the user faces | used by default by |"}
+
+
+def overview(markdown: str, kind: str) -> str:
+    """The page's overview table of the bundled controllers (``| name | what | default reset |``)
+    or reset policies (``| name | the user faces | used by default by |``) made true for the
+    code: its last column computed from each controller's ``default_reset``, a row with the
+    docstring's summary for each bundled one the table lacks; a row for a name that is not
+    bundled is an error."""
+    head = OVERVIEW_HEAD[kind]
+    if head not in markdown:
+        raise DocsError(f"no overview table headed {head!r}")
+    classes = bundled(kind)
+    defaults: dict[str, list[str]] = {}
+    for name, cls in bundled("controller").items():
+        defaults.setdefault(cls.default_reset, []).append(f"`{name}`")
+
+    def last(name: str) -> str:
+        if kind == "controller":
+            return f"`{classes[name].default_reset}`"
+        return ", ".join(defaults.get(name, []))
+
+    before, rest = markdown.split(head, 1)
+    table, sep, after = rest.partition("\n\n")
+    rule, *rows = table.strip("\n").splitlines()
+    out, seen = [], set()
+    for row in rows:
+        m = _ROW.match(row)
+        if not m or m.group(1) not in classes:
+            raise DocsError(f"a row for a {kind} that is not bundled: {row[:60]}")
+        name = m.group(1)
+        seen.add(name)
+        cells = row.rstrip().rstrip("|").split(" | ")
+        out.append(" | ".join(cells[:-1] + [last(name)]).rstrip() + " |")
+    for name, cls in classes.items():
+        if name not in seen:
+            STAND_INS.append(f"generated an overview row for {kind} {name}")
+            out.append(f"| `{name}` | {_cell(_summary(cls))} | {last(name)} |")
+    return before + head + "\n" + "\n".join([rule, *out]) + sep + after
+
+
+def _generated_sections(markdown: str, src_uri: str) -> str:
+    """Sections for the bundled controllers, policies or commands the page has no line for."""
+    out = []
+    for what in missing_sections(markdown, src_uri):
+        kind, name = what.rsplit(" ", 1)
+        STAND_INS.append(f"{src_uri}: generated a section for {what}")
+        if kind == "command":
+            out.append(f"## walker {name}\n\n<!-- walker:cli {name} -->")
+        else:
+            kind = "controller" if kind == "controller" else "reset"
+            out.append(f"## {name} (`{name}`)\n\n{_summary(bundled(kind)[name])}\n\n"
+                       f"<!-- walker:params {kind} {name} -->")
+    return markdown.rstrip("\n") + "".join(f"\n\n{o}" for o in out) + "\n" if out else markdown
+
+
+def paths_table() -> str:
+    """Every path model's parameters (``walker.defaults.PATH_MODEL_PARAMS``)."""
+    from walker.defaults import PATH_MODEL_PARAMS
+    from walker.paths import PATH_MODELS
+
+    rows = ["| model | key | default | values | meaning |", "|---|---|---|---|---|"]
+    for model in PATH_MODELS:
+        params = PATH_MODEL_PARAMS.get(model, {})
+        first = f"`{model}`"
+        if not params:
+            rows.append(f"| {first} | (no parameters) | | | {_cell(_summary(PATH_MODELS[model]))} |")
+        for p in params.values():
+            unit = f" {p.unit}" if p.unit else ""
+            values = "a string" if p.kind is str and p.choices is None else p.expected()
+            default = "required" if p.default is None else _default(p.default) + unit
+            rows.append(f"| {first} | `{p.name}` | {default} | {_cell(values)} | "
+                        f"{_doc_links(_cell(p.doc))} |")
+            first = ""
+    return "\n".join(rows)
+
+
+# --- trials.csv's columns ------------------------------------------------------------------------
+_ROW = re.compile(r"^\| `(\w+)` \|")
+
+
+def columns_table(markdown: str) -> str:
+    """metrics.md with its table of columns in ``RESULT_FIELDS`` order, a stand-in row for each
+    column the page does not describe; a row for a column that does not exist is an error."""
+    from walker.simulation.sim import RESULT_FIELDS
+
+    if COLUMNS_HEAD not in markdown:
+        raise DocsError(f"metrics.md: no table headed {COLUMNS_HEAD!r}")
+    before, rest = markdown.split(COLUMNS_HEAD, 1)
+    table, sep, after = rest.partition("\n\n")
+    lines = table.strip("\n").splitlines()
+    rule, rows = lines[0], lines[1:]
+    described = {}
+    for row in rows:
+        m = _ROW.match(row)
+        if not m or m.group(1) not in RESULT_FIELDS:
+            raise DocsError(f"metrics.md: a row for a column trials.csv does not have: {row[:60]}")
+        described[m.group(1)] = row
+    out = []
+    for name in RESULT_FIELDS:
+        if name not in described:
+            STAND_INS.append(f"metrics.md: generated a row for column {name}")
+            described[name] = (f"| `{name}` | | (not described here yet; see "
+                               "[Model](model.md#metrics)) |")
+        out.append(described[name])
+    return before + COLUMNS_HEAD + "\n" + "\n".join([rule, *out]) + sep + after
 
 
 # --- the command line ----------------------------------------------------------------------------
@@ -172,13 +301,20 @@ def include(path: str) -> str:
 def expand(markdown: str, src_uri: str) -> str:
     """The page's Markdown with its ``walker:`` lines expanded (see the module notes)."""
     markdown = _INCLUDE.sub(lambda m: include(m.group(1)), markdown)
+    markdown = _generated_sections(markdown, src_uri)
+    if src_uri == "metrics.md":
+        markdown = columns_table(markdown)
+    if src_uri in ("controllers.md", "resets.md"):
+        markdown = overview(markdown, "controller" if src_uri == "controllers.md" else "reset")
+    markdown = _PATHS.sub(lambda m: paths_table(), markdown)
     markdown = _PARAMS.sub(lambda m: params_table(m.group(1), m.group(2)), markdown)
     markdown = _CLI.sub(lambda m: cli_section(m.group(1)), markdown)
     return _rewrite_media_links(markdown, src_uri)
 
 
 def missing_sections(markdown: str, src_uri: str) -> list[str]:
-    """What a generated page lacks: a bundled controller, policy or command without its line."""
+    """What a page lacks: a bundled controller, policy or command without its line (its section
+    is then generated, :func:`expand`)."""
     if src_uri == "controllers.md":
         have = {m.group(2) for m in _PARAMS.finditer(markdown) if m.group(1) == "controller"}
         return [f"controller {n}" for n in bundled("controller") if n not in have]
@@ -231,14 +367,17 @@ def on_files(files, config):
 
 
 def on_page_markdown(markdown, page, config, files):
+    import logging
+
     from mkdocs.exceptions import PluginError
 
     src = page.file.src_uri
     try:
-        missing = missing_sections(markdown, src)
-        if missing:
-            raise DocsError(f"{src} does not document: {', '.join(missing)} (add a "
-                            "'<!-- walker:... -->' line for each)")
-        return expand(markdown, src)
+        STAND_INS.clear()
+        out = expand(markdown, src)
     except DocsError as e:
         raise PluginError(str(e)) from None
+    log = logging.getLogger("mkdocs.hooks.walker_docs")
+    for note in STAND_INS:  # info, not a warning: --strict must not fail on code a page lags
+        log.info("%s (write the page's own text for it)", note)
+    return out
