@@ -21,7 +21,8 @@ fresh temporary folder that stands in for the repository's root (``worlds/``, ``
 A block is skipped only after a visible marker line ``<!-- test: skip REASON -->`` right before
 it; a page that needs an optional package says so on a line ``<!-- test: needs MODULE: REASON
 -->`` and is skipped, with that reason, when MODULE cannot be imported (``.ci/run`` installs the
-docs extra and the tutorial's plugin and runs this file again, so CI runs every page).
+docs extra and the tutorial's plugin and runs the tutorials again with ``WALKER_DOCS_PASS=needs``,
+which runs only the pages with such a line, so CI runs every page, each once).
 
 ``python tests/test_docs.py docs/tutorials/<page>.md`` runs a page and prints what each command
 and doctest really printed, to paste into the page after a change of results.
@@ -249,6 +250,8 @@ def _missing(module: str) -> bool:
 # --- the tutorials -------------------------------------------------------------------------------
 @pytest.mark.parametrize("page", TUTORIALS, ids=[p.stem for p in TUTORIALS])
 def test_tutorial_runs_as_shown(page, tmp_path):
+    if os.environ.get("WALKER_DOCS_PASS") == "needs" and not needs(page):
+        pytest.skip(f"{page.relative_to(REPO)} needs no optional package: it ran in the first pass")
     for module, reason in needs(page):
         if _missing(module):
             pytest.skip(f"{page.relative_to(REPO)} needs {module}: {reason}")
