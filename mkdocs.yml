@@ -13,6 +13,7 @@ nav:
   - World format: world-format.md
   - Studies: studies.md
   - Model: model.md
+  - Visibility index: visindex.md
   - Controllers: controllers.md
   - Resets: resets.md
   - Metrics: metrics.md
