@@ -22,6 +22,7 @@ from walker.defaults import (
     MIN_ROTATION_GAIN,
     MIN_TRANSLATION_GAIN,
 )
+from walker.geometry import ray_cast
 from walker.geometry.visindex import engine_index, engine_ray_cast
 from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
@@ -52,6 +53,9 @@ def _three_rays(pose, segs, n, use, ix):
     hy = math.sin(pose[2])
     x = pose[0]
     y = pose[1]
+    if not use:  # the sweep: one test here, not one per ray (the index tuple stays unpassed)
+        return (ray_cast(x, y, hx, hy, segs, n), ray_cast(x, y, hy, -hx, segs, n),
+                ray_cast(x, y, -hy, hx, segs, n))
     return (engine_ray_cast(x, y, hx, hy, use, ix, segs, n),
             engine_ray_cast(x, y, hy, -hx, use, ix, segs, n),
             engine_ray_cast(x, y, -hy, hx, use, ix, segs, n))

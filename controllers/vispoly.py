@@ -33,6 +33,7 @@ from walker.geometry.visibility import (
     SLICE_COLUMNS,
     max_vertices,
     slices_kernel,
+    visibility_kernel_ws,
     visibility_workspace,
 )
 from walker.geometry.visindex import engine_index, engine_visibility
@@ -121,7 +122,10 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
 
 @njit(cache=True)
 def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring, rows, prm):
-    k = engine_visibility(x, y, use, ix, ws, segs, n, n_static, ring, fw, iw)
+    if use:
+        k = engine_visibility(x, y, use, ix, ws, segs, n, n_static, ring, fw, iw)
+    else:  # the sweep, without handing the index tuples on (a measurable cost per call)
+        k = visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
     if k <= 0:  # outside the free space (cannot happen for a legal pose) or ring overflow
         return 0
     return slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
