@@ -45,7 +45,7 @@ _P_CURV_FULL, _P_FULL_LOSS, _P_SMOOTH = 5, 6, 7
 _N_P = 8
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _three_rays(pose, segs, n, use, ix):
     """Free distance forward, right (h_y, −h_x) and left (−h_y, h_x) of ``pose`` (docs/model.md#arc);
     through the index ``ix`` if ``use`` (equal values)."""

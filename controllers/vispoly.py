@@ -120,7 +120,7 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
         res[_R_TRANS] = min(max(g, prm[_P_TRANS_MIN]), prm[_P_TRANS_MAX])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring, rows, prm):
     if use:
         k = engine_visibility(x, y, use, ix, ws, segs, n, n_static, ring, fw, iw)

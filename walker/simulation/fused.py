@@ -171,7 +171,7 @@ class FrameConstants(NamedTuple):
     """Centre distance below which the body may overlap virtual geometry: radius + margin."""
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _move(s, m, tracks, c):
     advance_moving(s.live, s.from_path, s.cursor, tracks, m.track_len, m.sync, m.loop, m.idx,
                    m.pause, m.still, m.cool, c.max_still, c.walk_after, m.centres, m.old_centres)
@@ -179,7 +179,7 @@ def _move(s, m, tracks, c):
                  m.ring_static)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _place_others(s, pm, c, set_old):
     """``BatchSimulation._place_users``: the other users' bodies where those users are now."""
     place_users(s.live, s.phys, s.others, s.live, c.park_x, c.park_y, pm.centres,
@@ -195,7 +195,7 @@ def _place_others(s, pm, c, set_old):
             s.others_present[b, j] = s.live[o]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c):
     """A frame up to the pymunk step: entries, moving obstacles, the controller, the poses."""
     for b in range(s.live.shape[0]):
@@ -213,7 +213,7 @@ def _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c):
         _place_others(s, pm, c, True)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _needs_physics(s, pm, vm, c):
     """Set ``need_p`` / ``need_v`` for the frame just begun (see the module's docstring)."""
     need = False
@@ -233,7 +233,7 @@ def _needs_physics(s, pm, vm, c):
     return need
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _finish(s, pm, vm, v_tracks, c):
     """A frame after the pymunk step (``touch`` / ``overlap`` hold its contacts)."""
     n = s.live.shape[0]
