@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import ctypes
 import ctypes.util
+import dataclasses
 import gzip
 import math
 import platform
@@ -31,6 +32,13 @@ from walker.types import MovingObstacleSpec, Pose
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 SEEDS = [AUTHORS_SEED, 0, 1, 2, 12345, 2**31 - 1, 2**31, 2**32 - 1]
+
+
+@pytest.fixture(scope="module")
+def exp1_authors(exp1_world):
+    """Exp 1 with ``simulation.arithmetic: authors``: c_rand_trial expands in float32."""
+    return dataclasses.replace(exp1_world, rules=dataclasses.replace(exp1_world.rules,
+                                                                     arithmetic="authors"))
 
 
 # --- glibc rand() ----------------------------------------------------------------------------------
@@ -139,18 +147,22 @@ def test_bundled_exp1_file_gives_the_same_stream(exp1_world):
     assert a.virtual_start == b.virtual_start and np.array_equal(a.entries, b.entries)
 
 
-def test_path1_entries_equal_the_authors_trace(exp1_world):
+def test_path1_entries_equal_the_authors_trace(exp1_authors, exp1_world):
     """Every virtual entry of path 1, bit for bit, against the authors' simulator (tests/data)."""
     with gzip.open(DATA / "pasumi-exp1-path1-virtual.csv.gz", "rt") as f:
         rows = np.array([[float(r["virt_pos_x"]), float(r["virt_pos_y"]), float(r["virt_heading"])]
                          for r in csv.DictReader(f)])
-    t = c_rand_trial(exp1_world, AUTHORS_SEED, 0)
+    t = c_rand_trial(exp1_authors, AUTHORS_SEED, 0)
     s = t.virtual_start
     ours = np.vstack([[s.x_m, s.y_m, s.heading_rad], t.entries])
     # the authors log fmod(θ, 2π) in float; the file has 10 decimals (float32 values to ±5e-11)
     ours[:, 2] = np.fmod(ours[:, 2].astype(np.float32), np.float32(2 * math.pi))
     assert ours.shape == rows.shape == (9251, 3)
     assert np.abs(ours - rows).max() <= 5.1e-11
+    # walker's own arithmetic expands the same draws in float64: the same entries to float32 noise
+    t64 = c_rand_trial(exp1_world, AUTHORS_SEED, 0)
+    assert t64.virtual_start == t.virtual_start and t64.entries.shape == t.entries.shape
+    assert 0 < np.abs(t64.entries - t.entries).max() < 1e-3  # headings drift apart in float32
 
 
 def test_paths_0_to_9_regression(exp1_world):
@@ -165,8 +177,8 @@ def test_paths_0_to_9_regression(exp1_world):
         assert (len(t.entries), ap.draws) == (n_entries, draws)
 
 
-def test_any_order_gives_the_serial_result(exp1_world):
-    serial = [c_rand_trial(exp1_world, AUTHORS_SEED, k) for k in range(6)]
+def test_any_order_gives_the_serial_result(exp1_authors, exp1_world):
+    serial = [c_rand_trial(exp1_authors, AUTHORS_SEED, k) for k in range(6)]
     # fresh streams (not the cached one): shuffled, and from several threads at once
     fresh = AuthorsPathStream(exp1_world, AUTHORS_SEED)
     for k in (5, 2, 0, 4, 1, 3):

@@ -22,6 +22,8 @@ __all__ = [
     "CONTACT_MODES",
     "FACING_NORMALS",
     "MOVING_PAUSE_MODES",
+    "ARITHMETIC_MODES",
+    "PATH_RNGS",
     "ESCAPE_LOOKAHEAD_STEPS",
     "ESCAPE_SEARCH_STEP_RAD",
     "ESCAPE_CLEARANCE_TOL_M",
@@ -38,6 +40,7 @@ __all__ = [
     "MAX_SAMPLING_TRIES",
     "MAX_RESETS_WITHOUT_PROGRESS",
     "DEFAULT_SEED",
+    "AUTHORS_SEED",
     "MIN_ROTATION_GAIN",
     "MAX_ROTATION_GAIN",
     "MIN_TRANSLATION_GAIN",
@@ -79,6 +82,9 @@ USER_PARAMS: dict[str, Param] = {
 }
 
 # --- path models (ref §7, base §4) --------------------------------------------------------------
+PATH_RNGS = ("numpy", "c_rand")
+"""Choices of the ``waypoints`` model's ``rng`` (docs/model.md#c-rand)."""
+
 WAYPOINT_PARAMS: dict[str, Param] = {
     p.name: p
     for p in (
@@ -88,6 +94,12 @@ WAYPOINT_PARAMS: dict[str, Param] = {
               cite="ref §1, §7.1", doc="shortest leg between waypoints"),
         Param(name="max_distance_m", default=6.0, kind=float, low=0.0, low_open=True, unit="m",
               cite="ref §1, §7.1", doc="longest leg between waypoints"),
+        Param(name="rng", default="numpy", kind=str, choices=PATH_RNGS,
+              cite="docs/model.md#c-rand (c_rand: the C rand() stream of github.com/pasumi/"
+                   "pasumi, src/config.cpp at 1978288)",
+              doc="random stream of start poses and waypoints: numpy (independent numpy "
+                  "Generators per path) or c_rand (glibc's rand() seeded with the run seed, drawn "
+                  "in the authors' order, one stream across the paths of a run)"),
     )
 }
 
@@ -153,6 +165,7 @@ PATH_MODEL_PARAMS: dict[str, dict[str, Param]] = {
 CONTACT_MODES = ("body", "centre")
 FACING_NORMALS = ("corner", "line")
 MOVING_PAUSE_MODES = ("bounded", "authors")
+ARITHMETIC_MODES = ("float64", "authors")
 
 SIMULATION_PARAMS: dict[str, Param] = {
     p.name: p
@@ -176,6 +189,12 @@ SIMULATION_PARAMS: dict[str, Param] = {
               doc="physical moving obstacles pause at each reset start; bounded: they stand "
                   "still at most MOVING_MAX_STILL_PAUSES pauses in a row, then walk on; authors: "
                   "the pause restarts at every reset start, for ever"),
+        Param(name="arithmetic", default="float64", kind=str, choices=ARITHMETIC_MODES,
+              cite="docs/model.md#arithmetic (authors: the float32 of github.com/pasumi/pasumi "
+                   "at 8273d1e)",
+              doc="how exact ties are broken: float64 (walker's arithmetic) or authors (R2FD's "
+                  "directions and losses, Vis-Poly's slice areas and the path expansion in the "
+                  "authors' float32, so that near-ties go the way their simulator breaks them)"),
     )
 }
 
@@ -225,5 +244,9 @@ MAX_RESETS_WITHOUT_PROGRESS = 100
 is ended with status ``stuck`` instead of looping forever (walker; the authors' loop can hang)."""
 
 DEFAULT_SEED = 0
+
+AUTHORS_SEED = 3226288
+"""``config::SEED`` of the authors' runs, the ``srand`` seed of their C ``rand()`` stream
+(github.com/pasumi/pasumi, ``src/config.cpp`` at 1978288; docs/model.md#c-rand)."""
 
 TWO_PI = 2.0 * math.pi

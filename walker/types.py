@@ -163,6 +163,10 @@ class SimulationRules:
     one that works."""
     moving_pause: str = "bounded"
     """``"bounded"`` or ``"authors"``: whether a physical moving obstacle's pause can restart."""
+    arithmetic: str = "float64"
+    """``"float64"`` or ``"authors"``: whether exact ties (R2FD's directions, Vis-Poly's slice
+    areas, the path expansion's headings) are broken in the authors' float32 arithmetic
+    (docs/model.md#arithmetic)."""
 
     @property
     def body(self) -> bool:
@@ -171,3 +175,7 @@ class SimulationRules:
     @property
     def corner_normal(self) -> bool:
         return self.facing_normal == "corner"
+
+    @property
+    def authors_arithmetic(self) -> bool:
+        return self.arithmetic == "authors"

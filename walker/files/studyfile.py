@@ -13,6 +13,8 @@ Format (schema 1; paths relative to the study file)::
     seed: 0
     hull_check: false              # optional: force the whole-body rules (as --hull-check)
     authors_antiparallel: false    # optional: the authors' zero-gain reset (resets-apf-s2c.md)
+    rng: c_rand                    # optional: force path.rng of waypoint worlds (as --rng)
+    arithmetic: authors            # optional: force simulation.arithmetic (as --arithmetic)
 
 Errors are :class:`~walker.errors.WorldError` naming the file, line and key, like world files
 (the same strict YAML reader, :mod:`walker.files.yamlfile`: no duplicate keys, no anchors, typed scalars).
@@ -24,6 +26,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from walker.defaults import ARITHMETIC_MODES, PATH_RNGS
 from walker.errors import WorldError, suggest
 from walker.files.yamlfile import MAX_FILE_BYTES, Node, Reader, decode, parse_tree
 from walker.params import Param
@@ -34,7 +37,7 @@ __all__ = ["StudyFile", "load_study", "loads_study", "is_study_file"]
 
 SCHEMA_VERSION = 1
 _TOP_KEYS = ("schema", "name", "worlds", "controllers", "paths", "seed", "hull_check",
-             "authors_antiparallel")
+             "authors_antiparallel", "rng", "arithmetic")
 _CONTROLLER_KEYS = ("name", "params", "reset", "reset_params")
 _PATHS = Param(name="paths", default=100, kind=int, low=1, cite="paper §5 (100 paths)",
                doc="paths per world")
@@ -43,6 +46,10 @@ _FLAG = Param(name="authors_antiparallel", default=False, kind=bool, cite="reset
               doc="keep the authors' zero-gain reset for a target exactly behind the user")
 _HULL = Param(name="hull_check", default=False, kind=bool, cite="docs/model.md#authors",
               doc="force the whole-body rules also in worlds that choose the authors'")
+_RNG = Param(name="rng", default="numpy", kind=str, choices=PATH_RNGS, cite="docs/model.md#c-rand",
+             doc="force the random stream of the waypoint worlds' paths")
+_ARITHMETIC = Param(name="arithmetic", default="float64", kind=str, choices=ARITHMETIC_MODES,
+                    cite="docs/model.md#arithmetic", doc="force simulation.arithmetic")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -153,8 +160,11 @@ def loads_study(text: str | bytes, *, source: str | os.PathLike | None = None,
     flag = (r.param(_FLAG, top["authors_antiparallel"][1], "authors_antiparallel")
             if "authors_antiparallel" in top else _FLAG.default)
     hull = r.param(_HULL, top["hull_check"][1], "hull_check") if "hull_check" in top else False
+    rng = r.param(_RNG, top["rng"][1], "rng") if "rng" in top else None
+    arith = r.param(_ARITHMETIC, top["arithmetic"][1], "arithmetic") if "arithmetic" in top else None
     study = Study(worlds=tuple(worlds), controllers=tuple(specs), paths=int(paths),
-                  seed=int(seed), options=SimOptions(antiparallel_fix=not flag, hull_check=hull))
+                  seed=int(seed), options=SimOptions(antiparallel_fix=not flag, hull_check=hull,
+                                                     rng=rng, arithmetic=arith))
     return StudyFile(name=name, study=study, source=src or "<study>")
 
 

@@ -167,6 +167,8 @@ class WorldReader(GeometryReader):
         if path.model == "waypoints":
             self.check_leg_room(top["virtual"][0], top.get("path", (None, None))[1],
                                 envs["virtual"][1], user, path)
+            if path.params["rng"] == "c_rand":
+                self.check_c_rand(top["path"][1], envs)
         controllers = MappingProxyType({})
         if "controllers" in top:
             controllers = self.controllers(top["controllers"][1])
@@ -179,6 +181,15 @@ class WorldReader(GeometryReader):
             controllers=controllers, resets=resets, rules=rules, name=name, source=source,
             description=description,
         )
+
+    def check_c_rand(self, node: Node, envs: dict) -> None:
+        """``path.rng: c_rand`` draws the authors' samplers, which know static geometry only."""
+        for key in ("physical", "virtual"):
+            if envs[key][0].moving_obstacles:
+                rnode = self.mapping(node, "path", None)["rng"][1]
+                self.fail(rnode, "path.rng", f"rng 'c_rand' (the authors' C rand() stream) "
+                          f"needs environments without moving obstacles; {key} has "
+                          f"{len(envs[key][0].moving_obstacles)}; use rng: numpy")
 
     def simulation(self, node: Node | None) -> SimulationRules:
         """The ``simulation:`` rules; the whole-body check needs the corner normal and the escape

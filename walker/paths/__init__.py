@@ -9,6 +9,10 @@ Randomness: every function takes an explicit ``numpy.random.Generator``; :func:`
 derives the independent streams of one trial from ``(seed, path_index)`` so that path k is the same
 for every controller and every run with that seed (STYLE §6.13).
 
+The ``waypoints`` model can instead draw from the authors' C ``rand()`` stream (``path.rng:
+c_rand``, docs/model.md#c-rand): one stream for all paths of a run, so path k depends on paths
+0..k−1; :func:`generate_trial` still returns path k for any k in any order, in any process.
+
 Modules: :mod:`walker.paths.base` (streams, start poses, samplers, expansion),
 :mod:`walker.paths.waypoints` (``waypoints``, ``file``), :mod:`walker.paths.crowd` (``orca``),
 :mod:`walker.paths.authors` and :mod:`walker.paths.crand` (the authors' C ``rand()`` stream).
@@ -20,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from walker.errors import ConfigError
 from walker.paths.base import (
     TrialPath,
     TrialStreams,
@@ -45,6 +50,8 @@ __all__ = [
     "file_path",
     "PATH_MODELS",
     "generate_trial",
+    "path_rng",
+    "check_rng",
 ]
 
 
@@ -73,6 +80,47 @@ PATH_MODELS: dict[str, Callable[[World, TrialStreams, int], TrialPath]] = {
 """Path models by name: ``generate(world, streams, path_index) -> TrialPath``."""
 
 
+def path_rng(world: World) -> str:
+    """The random stream of ``world``'s paths: ``"c_rand"`` or ``"numpy"`` (every model but
+    ``waypoints`` draws from numpy)."""
+    if world.path.model != "waypoints":
+        return "numpy"
+    return str(world.path.params.get("rng", "numpy"))
+
+
+def check_rng(world: World, rng: str, seed: int | None = None) -> None:
+    """Raise :class:`~walker.errors.ConfigError` unless ``world``'s paths can be drawn from
+    stream ``rng`` (with run seed ``seed``, if given).
+
+    ``c_rand`` needs the ``waypoints`` model, static environments (the authors' samplers know no
+    moving obstacles) and a seed that C's ``srand`` takes (0 <= seed < 2**32).
+    """
+    from walker.defaults import PATH_RNGS
+
+    if rng not in PATH_RNGS:
+        raise ConfigError(f"unknown path rng {rng!r} (expected one of {', '.join(PATH_RNGS)})")
+    if rng != "c_rand":
+        return
+    if world.path.model != "waypoints":
+        raise ConfigError(f"{world.label}: rng 'c_rand' draws the 'waypoints' path model, this "
+                          f"world's path model is {world.path.model!r}")
+    for name, env in (("physical", world.physical), ("virtual", world.virtual)):
+        if env.moving_obstacles:
+            raise ConfigError(f"{world.label}: rng 'c_rand' needs environments without moving "
+                              f"obstacles; {name} has {len(env.moving_obstacles)}")
+    if seed is not None and not 0 <= int(seed) < 2**32:
+        raise ConfigError(f"rng 'c_rand' seeds C's srand with an unsigned int: expected a seed "
+                          f"in [0, 2**32), got {seed}")
+
+
 def generate_trial(world: World, seed: int, path_index: int) -> TrialPath:
-    """Start poses and virtual path of trial ``path_index`` (identical for every controller)."""
+    """Start poses and virtual path of trial ``path_index`` (identical for every controller).
+
+    With ``path.rng: c_rand`` the authors' stream (:func:`walker.paths.authors.c_rand_trial`);
+    otherwise the model's own generator on :func:`trial_streams` of ``(seed, path_index)``.
+    """
+    if path_rng(world) == "c_rand":
+        from walker.paths.authors import c_rand_trial
+
+        return c_rand_trial(world, seed, path_index)
     return PATH_MODELS[world.path.model](world, trial_streams(seed, path_index), path_index)

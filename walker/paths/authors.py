@@ -23,8 +23,12 @@ k and any call order: it replays the stream from the nearest cached path start (
 content and seed, in-process), so serial, shuffled, parallel and resumed schedules all give the
 serial result.
 
-The expansion into per-frame entries is :func:`expand_waypoints` with ``arithmetic="float32"``,
-the authors' ``motion_model::generate_path_to_point`` in float32.
+The expansion into per-frame entries is :func:`expand_waypoints`: with ``arithmetic="float32"``
+the authors' ``motion_model::generate_path_to_point`` in float32, which :func:`c_rand_trial` uses
+when the world's ``simulation.arithmetic`` is ``authors`` (docs/model.md#arithmetic), else
+walker's float64 expansion of the same draws. ``path.rng: c_rand`` in a world file (or ``--rng
+c_rand``) makes :func:`walker.paths.generate_trial` call :func:`c_rand_trial`
+(docs/model.md#c-rand).
 """
 
 from __future__ import annotations
@@ -33,24 +37,22 @@ import hashlib
 import math
 import threading
 from collections import OrderedDict
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from walker.defaults import MAX_SAMPLING_TRIES
+from walker.defaults import AUTHORS_SEED, MAX_SAMPLING_TRIES
 from walker.errors import SamplingError
 from walker.paths.base import TrialPath
 from walker.paths.base import expand_waypoints as _expand_waypoints_f64
 from walker.paths.crand import GlibcRand, RandState, next_rand, uniform_denominator_f32
-from walker.types import Pose
+from walker.types import Pose, UserSpec
 from walker.world import Environment, World
 
 __all__ = [
     "AUTHORS_SEED",
     "COS_OVERLOADS",
-    "PATH_RNGS",
     "AuthorsEnv",
     "AuthorsPath",
     "AuthorsPathStream",
@@ -61,8 +63,6 @@ __all__ = [
     "expand_waypoints",
 ]
 
-AUTHORS_SEED = 3226288
-"""``config::SEED`` of the authors' runs (``src/config.cpp`` at 1978288)."""
 
 _F32 = np.float32
 _ZERO = _F32(0.0)
@@ -547,12 +547,14 @@ class AuthorsPathStream:
             self.path(k - 1)
         return self._starts[k]
 
-    def trial(self, k: int) -> TrialPath:
-        """Path k as a :class:`~walker.paths.TrialPath`, entries by the float32 expansion."""
+    def trial(self, k: int, *, arithmetic: str = "float32", user: UserSpec | None = None) -> TrialPath:
+        """Path k as a :class:`~walker.paths.TrialPath`: the draws expanded into entries by
+        :func:`expand_waypoints` (``arithmetic="float32"``: the authors' expansion) with the
+        step and turn step of ``user`` (default: the stream's world's user)."""
         ap = self.path(k)
-        u = self.world.user
+        u = self.world.user if user is None else user
         entries = expand_waypoints(ap.virtual_start, ap.waypoints, step_m=u.step_m,
-                                   turn_step_rad=u.turn_step_rad, arithmetic="float32",
+                                   turn_step_rad=u.turn_step_rad, arithmetic=arithmetic,
                                    cos_overload=self.cos_overload)
         return TrialPath(path_index=k, physical_start=ap.physical_start,
                          virtual_start=ap.virtual_start, entries=entries)
@@ -597,11 +599,14 @@ def c_rand_trial(world: World, seed: int, path_index: int) -> TrialPath:
     """Trial ``path_index`` drawn from the authors' C ``rand()`` stream seeded with ``seed``.
 
     Same signature and result type as :func:`walker.paths.generate_trial`; the result does not
-    depend on which other trials were generated before, or in which order.
+    depend on which other trials were generated before, or in which order. The entries come from
+    the authors' float32 expansion with ``simulation.arithmetic: authors`` (``world.rules``), else
+    from walker's float64 expansion of the same (float32) start pose and waypoints.
     """
     if world.path.model != "waypoints":
         raise ValueError(f"the C rand() stream draws 'waypoints' paths, not {world.path.model!r}")
-    return authors_stream(world, seed).trial(path_index)
+    arithmetic = "float32" if world.rules.authors_arithmetic else "float64"
+    return authors_stream(world, seed).trial(path_index, arithmetic=arithmetic, user=world.user)
 
 
 def c_rand_paths(world: World, seed: int, n_paths: int) -> list[AuthorsPath]:
@@ -609,6 +614,3 @@ def c_rand_paths(world: World, seed: int, n_paths: int) -> list[AuthorsPath]:
     s = authors_stream(world, seed)
     return [s.path(k) for k in range(n_paths)]
 
-
-PATH_RNGS: dict[str, Callable[[World, int, int], TrialPath]] = {"c_rand": c_rand_trial}
-"""Alternative random streams by name: ``generate(world, seed, path_index) -> TrialPath``."""

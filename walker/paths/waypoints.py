@@ -5,11 +5,20 @@ from __future__ import annotations
 import numpy as np
 
 from walker.files.worldcheck import read_xy_csv
-from walker.paths.base import TrialStreams, expand_waypoints, sample_waypoint
+from walker.paths.authors import expand_waypoints
+from walker.paths.base import TrialStreams, sample_waypoint
 from walker.types import Pose
 from walker.world import World
 
 __all__ = ["waypoint_path", "file_path"]
+
+
+def _expand(world: World, start: Pose, wps: np.ndarray) -> np.ndarray:
+    """Turn-then-walk entries; in the authors' float32 with ``simulation.arithmetic: authors``
+    (docs/model.md#arithmetic)."""
+    return expand_waypoints(start, wps, step_m=world.user.step_m,
+                            turn_step_rad=world.user.turn_step_rad,
+                            arithmetic="float32" if world.rules.authors_arithmetic else "float64")
 
 
 def waypoint_path(world: World, streams: TrialStreams, virtual_start: Pose) -> np.ndarray:
@@ -25,7 +34,7 @@ def waypoint_path(world: World, streams: TrialStreams, virtual_start: Pose) -> n
             half_width_m=user.radius_m, clearance_m=user.trigger_distance_m,
         )
         wps[k] = q
-    return expand_waypoints(virtual_start, wps, step_m=user.step_m, turn_step_rad=user.turn_step_rad)
+    return _expand(world, virtual_start, wps)
 
 
 def file_path(world: World, streams: TrialStreams, virtual_start: Pose) -> np.ndarray:
@@ -33,6 +42,4 @@ def file_path(world: World, streams: TrialStreams, virtual_start: Pose) -> np.nd
 
     The loader resolved and checked the file (``path.file`` is absolute).
     """
-    wps = read_xy_csv(str(world.path.params["file"]))
-    return expand_waypoints(virtual_start, wps, step_m=world.user.step_m,
-                            turn_step_rad=world.user.turn_step_rad)
+    return _expand(world, virtual_start, read_xy_csv(str(world.path.params["file"])))

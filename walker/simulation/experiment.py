@@ -93,8 +93,12 @@ class Study:
     options: SimOptions = field(default_factory=SimOptions)
 
     def manifest(self) -> dict:
-        """Identity of the study, stored in the output folder to refuse mixing studies."""
-        return {
+        """Identity of the study, stored in the output folder to refuse mixing studies.
+
+        A forced path stream or arithmetic (``SimOptions.rng`` / ``arithmetic``) is recorded
+        when given, so that folders of studies without them keep their manifest.
+        """
+        m = {
             # by name and content, not by absolute path: a moved output folder still resumes
             "worlds": [{"file": Path(w).name, "sha256": _sha256(w)} for w in self.worlds],
             "controllers": [c.label for c in self.controllers],
@@ -102,6 +106,11 @@ class Study:
             "antiparallel_fix": self.options.antiparallel_fix,
             "hull_check": self.options.hull_check,
         }
+        for key in ("rng", "arithmetic"):
+            value = getattr(self.options, key)
+            if value is not None:
+                m[key] = value
+        return m
 
 
 def _sha256(path: str) -> str:
@@ -240,7 +249,7 @@ def _check_manifest(out: Path, study: Study) -> None:
         except (OSError, ValueError) as e:
             raise ConfigError(f"{path}: unreadable study manifest ({e})") from None
         if old != manifest:
-            diff = [k for k in manifest if old.get(k) != manifest[k]]
+            diff = [k for k in {**old, **manifest} if old.get(k) != manifest.get(k)]
             raise ConfigError(
                 f"{out}: holds results of a different study (differs in: {', '.join(diff)}); "
                 "use another --out folder"

@@ -15,6 +15,7 @@ import math
 import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -102,13 +103,45 @@ class SimOptions:
     world files choose the authors' centre-only check (:class:`walker.types.SimulationRules`)."""
     trace: bool = False
     """Record a per-frame trace of every trial."""
+    rng: str | None = None
+    """Force the random stream of ``waypoints`` paths (``path.rng``: ``"numpy"`` or
+    ``"c_rand"``, docs/model.md#c-rand); ``None`` keeps the world's. Other path models have no
+    such choice and are left alone (:func:`walker.paths.check_rng` tells whether a world can)."""
+    arithmetic: str | None = None
+    """Force ``simulation.arithmetic`` (``"float64"`` or ``"authors"``,
+    docs/model.md#arithmetic); ``None`` keeps the world's."""
+
+    def __post_init__(self) -> None:
+        from walker.defaults import ARITHMETIC_MODES, PATH_RNGS
+
+        if self.rng is not None and self.rng not in PATH_RNGS:
+            raise ValueError(f"rng must be one of {PATH_RNGS} or None, got {self.rng!r}")
+        if self.arithmetic is not None and self.arithmetic not in ARITHMETIC_MODES:
+            raise ValueError(f"arithmetic must be one of {ARITHMETIC_MODES} or None, "
+                             f"got {self.arithmetic!r}")
 
     def rules_for(self, world: World) -> SimulationRules:
         """The rules a trial of ``world`` runs under (the world's, unless forced here)."""
+        rules = world.rules
         if self.hull_check:
-            return dataclasses.replace(world.rules, contact="body", facing_normal="corner",
-                                       reset_escape=True)
-        return world.rules
+            rules = dataclasses.replace(rules, contact="body", facing_normal="corner",
+                                        reset_escape=True)
+        if self.arithmetic is not None and rules.arithmetic != self.arithmetic:
+            rules = dataclasses.replace(rules, arithmetic=self.arithmetic)
+        return rules
+
+    def world_for(self, world: World) -> World:
+        """``world`` as its trials run: :meth:`rules_for` and a forced ``rng`` applied (the same
+        object when nothing is forced)."""
+        rules = self.rules_for(world)
+        path = world.path
+        if (self.rng is not None and path.model == "waypoints"
+                and path.params.get("rng") != self.rng):
+            path = dataclasses.replace(path, params=MappingProxyType({**path.params,
+                                                                      "rng": self.rng}))
+        if rules is world.rules and path is world.path:
+            return world
+        return dataclasses.replace(world, rules=rules, path=path)
 
 
 class _Moving:
@@ -162,7 +195,8 @@ class BatchSimulation:
     ----------
     world : World
         Its rules (:attr:`World.rules`, possibly forced by ``options``) govern contact, resets and
-        moving obstacles; controllers and policies are bound to the world with those rules.
+        moving obstacles; controllers and policies are bound to the world with those rules, and
+        paths are drawn from it (``options.rng`` applied, :meth:`SimOptions.world_for`).
     controller : BaseController
         Bound to this batch by the simulation (``bind`` then ``start_trial`` per trial).
     policy : ResetPolicy
@@ -186,11 +220,9 @@ class BatchSimulation:
         if n_slots < 1:
             raise ValueError(f"n_slots must be >= 1, got {n_slots}")
         self.options = options or SimOptions()
-        rules = self.options.rules_for(world)
-        if rules != world.rules:
-            world = dataclasses.replace(world, rules=rules)
+        world = self.options.world_for(world)
         self.world = world
-        self.rules = rules
+        self.rules = rules = world.rules
         self.controller = controller
         self.policy = policy
         self.seed = int(seed)
