@@ -22,11 +22,18 @@ from walker.defaults import (
     MIN_TRANSLATION_GAIN,
 )
 from walker.geometry import ray_cast
+from walker.geometry.float32 import (
+    curvature_deg_f32,
+    rad_2_vec_f32,
+    ray_distance_f32,
+    slot_walls_f32,
+    wall_buffers_f32,
+)
 from walker.observation import Gains, Observation
 from walker.params import Param
 from walker.world import World
 
-__all__ = ["ARC", "arc_kernel"]
+__all__ = ["ARC", "arc_kernel", "arc_kernel_f32"]
 
 INITIAL_PREV_LOSS_M = -1.0
 """``L_prev`` before a trial's first controller call (ref §9 step 6: "initial −1")."""
@@ -115,6 +122,76 @@ def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, prm
         if working and dth != 0.0:
             prev_gain[b] = rot
         # 6. remember the loss on every controller call
+        prev_loss[b] = loss
+        g_rot[b] = rot
+        g_trans[b] = trans
+        g_curv[b] = curv
+
+
+@njit(cache=True)
+def _three_rays_f32(pose, walls, n):
+    """:func:`_three_rays` as the authors' ``arc::update_losses`` casts them, in float32."""
+    hx, hy = rad_2_vec_f32(np.float32(pose[2]))
+    x = np.float32(pose[0])
+    y = np.float32(pose[1])
+    return (ray_distance_f32(x, y, hx, hy, walls, n), ray_distance_f32(x, y, hy, -hx, walls, n),
+            ray_distance_f32(x, y, -hy, hx, walls, n))
+
+
+@njit(cache=True)
+def arc_kernel_f32(decide, first_frame, phys, virt, delta, psegs, pn, pns, pstatic, pbuf, vsegs,
+                   vn, vns, vstatic, vbuf, prm, curv_full, working, prev_loss, prev_gain, g_rot,
+                   g_trans, g_curv):
+    """:func:`arc_kernel` as the authors' ``arc::update`` computes it in float32
+    (``src/arc.cpp`` at 94e7159; ``simulation.arithmetic: authors``, docs/model.md#arithmetic).
+
+    Rays, losses and their comparisons in float32; the rotation gain
+    ``(1 − a)·g_prev + a·g_target``, the curvature ``radians(min(c·|min(1, L)|, c))`` in rad/s
+    with ``c = curv_full`` their ``360 / (2π·r)`` in deg/s (``L`` divided by
+    ``full_curvature_loss_m``, 1 by default) and the translation gain ``clamp(P_N / V_N)`` in
+    float32. The outputs are float32 values.
+    """
+    f32 = np.float32
+    threshold = f32(prm[_P_THRESHOLD])
+    alpha = f32(prm[_P_SMOOTH])
+    full = f32(curv_full)
+    scale_m = f32(prm[_P_FULL_LOSS])
+    lo = f32(prm[_P_TRANS_MIN])
+    hi = f32(prm[_P_TRANS_MAX])
+    for b in range(decide.shape[0]):
+        if not decide[b]:
+            continue
+        mp = slot_walls_f32(pstatic, psegs[b], pns, pn, pbuf)
+        mv = slot_walls_f32(vstatic, vsegs[b], vns, vn, vbuf)
+        p_n, p_e, p_w = _three_rays_f32(phys[b], pbuf, mp)
+        v_n, v_e, v_w = _three_rays_f32(virt[b], vbuf, mv)
+        l_n = p_n - v_n
+        l_e = p_e - v_e
+        l_w = p_w - v_w
+        loss = abs(l_n) + abs(l_e) + abs(l_w)
+        rot = f32(1.0)
+        trans = f32(1.0)
+        curv = f32(0.0)
+        dth = delta[b, 2]
+        if not (loss < threshold or first_frame[b]):
+            if dth != 0.0:
+                target = f32(prm[_P_ROT_MIN] if loss > f32(prev_loss[b]) else prm[_P_ROT_MAX])
+                rot = (f32(1.0) - alpha) * f32(prev_gain[b]) + target * alpha
+            elif delta[b, 0] != 0.0 or delta[b, 1] != 0.0:
+                if l_w > l_e:  # set_curvature_gain in deg/s, then math::radians
+                    c = min(full * abs(min(f32(1.0), l_w / scale_m)), full)
+                    curv = (c * f32(math.pi)) / f32(180.0)
+                elif l_e > l_w:
+                    c = min(full * abs(min(f32(1.0), l_e / scale_m)), full)
+                    curv = -((c * f32(math.pi)) / f32(180.0))
+                if l_n != 0.0:
+                    trans = p_n / v_n
+                    if not trans > lo:
+                        trans = lo
+                    if not trans < hi:
+                        trans = hi
+        if working and dth != 0.0:
+            prev_gain[b] = rot
         prev_loss[b] = loss
         g_rot[b] = rot
         g_trans[b] = trans
@@ -218,6 +295,10 @@ class ARC(BaseController):
         super().bind(world, n_slots)
         self.prev_loss_m = np.full(n_slots, INITIAL_PREV_LOSS_M)
         self.prev_rotation_gain = np.full(n_slots, IDENTITY_ROTATION_GAIN)
+        self._f32 = None
+        if world.rules.authors_arithmetic:  # docs/model.md#arithmetic
+            self._f32 = (wall_buffers_f32(world.physical), wall_buffers_f32(world.virtual),
+                         float(curvature_deg_f32(float(self.params["curvature_radius_m"]))))
 
     def start_trial(self, slot: int) -> None:
         """Forget ``slot``'s memory: ``L_prev = −1``, ``g_prev = 1`` (see Notes)."""
@@ -232,6 +313,15 @@ class ARC(BaseController):
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
         p, v, g = obs.physical, obs.virtual, self.gains
+        f32 = getattr(self, "_f32", None)
+        if f32 is not None:
+            (pstatic, pbuf), (vstatic, vbuf), full = f32
+            arc_kernel_f32(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
+                           obs.virtual_delta, p.segs, p.n_segs, p.n_static_segs, pstatic, pbuf,
+                           v.segs, v.n_segs, v.n_static_segs, vstatic, vbuf, self._prm, full,
+                           self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
+                           g.translation, g.curvature_rad_per_s)
+            return g
         arc_kernel(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
                    obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, self._prm,
                    self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,

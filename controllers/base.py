@@ -58,6 +58,10 @@ class BaseController(ABC):
     default_reset: ClassVar[str] = "r2fd"
     PARAMS: ClassVar[Mapping[str, Param]] = {}
     ORDERED: ClassVar[tuple[tuple[str, str], ...]] = ()
+    authors_pose_cos: ClassVar[str] = "double"
+    """With ``simulation.arithmetic: authors``: the ``cos`` of the pose update in the authors'
+    build of this controller, ``"double"`` (C's ``cos``, double product) or ``"float"``
+    (``cosf``); their ARC and Vis-Poly binaries differ (docs/model.md#arithmetic)."""
 
     def __init__(self, **params: Any) -> None:
         self.params: Mapping[str, Scalar] = resolve_params(

@@ -25,7 +25,15 @@ from walker.defaults import (
     MIN_ROTATION_GAIN,
     MIN_TRANSLATION_GAIN,
 )
+from walker.errors import ConfigError
 from walker.geometry import signed_angle
+from walker.geometry.float32 import (
+    F32_MAX,
+    curvature_rate_f32,
+    rad_2_vec_f32,
+    signed_angle_f32,
+    triangle_area_f32,
+)
 from walker.geometry.visibility import (
     BISECTOR_MODES,
     NARROW_MODES,
@@ -51,13 +59,119 @@ ELIGIBILITY_MODES = ("inclusive", "strict")
 # Layout of the packed parameter vector handed to the kernels.
 _P_ROT_AWAY, _P_ROT_TOWARD, _P_TRANS_MIN, _P_TRANS_MAX, _P_CURV = 0, 1, 2, 3, 4
 _P_MIN_ANGLE, _P_BISECTOR, _P_NARROW, _P_TRANSLATION, _P_ELIGIBILITY = 5, 6, 7, 8, 9
-_N_P = 10
+_P_AREA_F32 = 10  # 1: the authors' float32 slices and gains (simulation.arithmetic: authors)
+_P_CURV_F32 = 11  # their curvature rate radians(360 / (2π·r)) in float32, rad/s
+_N_P = 12
 
 # decide_frame's result vector: gains, then the chosen rows (-1: none)
 _R_ROT, _R_TRANS, _R_CURV, _R_PHYS, _R_VIRT, _R_STEER_X, _R_STEER_Y = 0, 1, 2, 3, 4, 5, 6
 _N_R = 7
 _OFFSET, _AREA, _LENGTH, _BX, _BY = 6, 7, 8, 4, 5  # slices_kernel columns
 _HALF_PI = 0.5 * math.pi
+
+
+@njit(cache=True)
+def _slices_f32(rows, m, x, y, heading):
+    """Rewrite ``rows[:m]`` as the authors' ``slice`` computes them, in float32, and re-sort
+    by offset (``include/visibility_polygon.h`` at 0109446, ``src/visibility_polygon.cpp`` at
+    6efdca6): the outer vertices made observer-centred in float32 (``v − centre``), bisector
+    ``normalize(p1 + (p2 − p1)·0.5)``, offset ``angle(rad_2_vec(heading), bisector)``, area
+    ``geom::polygon_area`` of ``(p1, p2, (0, 0))``, mean length ``(|p1| + |p2|) / 2``. Values
+    are float32 stored in float64; the sort is stable (their ``std::sort`` is an insertion sort
+    up to 16 slices)."""
+    f32 = np.float32
+    cx = f32(x)
+    cy = f32(y)
+    hx, hy = rad_2_vec_f32(f32(heading))
+    for r in range(m):
+        p1x = f32(rows[r, 0]) - cx
+        p1y = f32(rows[r, 1]) - cy
+        p2x = f32(rows[r, 2]) - cx
+        p2y = f32(rows[r, 3]) - cy
+        mx = p1x + (p2x - p1x) * f32(0.5)
+        my = p1y + (p2y - p1y) * f32(0.5)
+        ll = math.sqrt(mx * mx + my * my)
+        if ll != 0.0:
+            mx = mx / ll
+            my = my / ll
+        rows[r, _BX] = mx
+        rows[r, _BY] = my
+        rows[r, _OFFSET] = abs(signed_angle_f32(hx, hy, mx, my))
+        rows[r, _AREA] = triangle_area_f32(p1x, p1y, p2x, p2y)
+        l1 = math.sqrt(p1x * p1x + p1y * p1y)
+        l2 = math.sqrt(p2x * p2x + p2y * p2y)
+        rows[r, _LENGTH] = (l1 + l2) / f32(2.0)
+    tmp = np.empty(rows.shape[1])
+    for r in range(1, m):
+        tmp[:] = rows[r]
+        q = r - 1
+        while q >= 0 and rows[q, _OFFSET] > tmp[_OFFSET]:
+            rows[q + 1] = rows[q]
+            q -= 1
+        rows[q + 1] = tmp
+
+
+@njit(cache=True)
+def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
+    """:func:`decide_frame` as the authors' ``vis_poly_rdw::set_steer_target`` and
+    ``set_gains`` compute it in float32 (``src/vis_poly_rdw.cpp`` at 6efdca6), on rows from
+    :func:`_slices_f32`: eligibility ``offset <= π/2`` (their only mode), ``|A_V − A|`` in
+    float32 (the first smallest wins), the side of ``normalize((p + b) − p)`` from their float32
+    ``signed_angle`` (0, also for angles too small for acosf, counts as left), translation
+    ``clamp(ℓ_P[0] / ℓ_V[0])`` in float32, curvature ``radians(360 / (2π·r))`` in float32."""
+    f32 = np.float32
+    res[_R_ROT] = 1.0
+    res[_R_TRANS] = 1.0
+    res[_R_CURV] = 0.0
+    res[_R_PHYS] = -1.0
+    res[_R_VIRT] = -1.0
+    res[_R_STEER_X] = 0.0
+    res[_R_STEER_Y] = 0.0
+    if pm <= 0 or vm <= 0:
+        return
+    area_v = f32(vs[0, _AREA])
+    half_pi = f32(math.pi) * f32(0.5)
+    gate = f32(ps[0, _OFFSET]) <= half_pi
+    best = -1
+    best_diff = F32_MAX
+    for r in range(pm):
+        if gate and abs(f32(ps[r, _OFFSET])) > half_pi:
+            break
+        d = abs(area_v - f32(ps[r, _AREA]))
+        if d < best_diff:
+            best, best_diff = r, d
+    if best < 0:
+        return
+    bx = f32(ps[best, _BX])
+    by = f32(ps[best, _BY])
+    res[_R_PHYS] = best
+    res[_R_VIRT] = 0
+    res[_R_STEER_X] = bx
+    res[_R_STEER_Y] = by
+    cx = f32(px)
+    cy = f32(py)
+    tx = (cx + bx) - cx
+    ty = (cy + by) - cy
+    ll = math.sqrt(tx * tx + ty * ty)
+    if ll != 0.0:
+        tx = tx / ll
+        ty = ty / ll
+    ux, uy = rad_2_vec_f32(f32(theta_p))
+    side = -1.0 if signed_angle_f32(ux, uy, tx, ty) < 0.0 else 1.0
+    dth = delta[2]
+    if dth != 0.0:
+        toward = (dth > 0.0) == (side > 0.0)
+        res[_R_ROT] = f32(prm[_P_ROT_TOWARD] if toward else prm[_P_ROT_AWAY])
+    elif delta[0] != 0.0 or delta[1] != 0.0:
+        res[_R_CURV] = side * prm[_P_CURV_F32]
+        g = f32(ps[0, _LENGTH]) / f32(vs[0, _LENGTH])
+        lo = f32(prm[_P_TRANS_MIN])
+        hi = f32(prm[_P_TRANS_MAX])
+        if not g > lo:  # math::clamp = min(max(g, lo), hi) with their ternaries
+            g = lo
+        if not g < hi:
+            g = hi
+        res[_R_TRANS] = g
 
 
 @njit(cache=True)
@@ -123,8 +237,11 @@ def _polygon_slices(x, y, heading, segs, n, n_static, fw, iw, ring, rows, prm):
     k = visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
     if k <= 0:  # outside the free space (cannot happen for a legal pose) or ring overflow
         return 0
-    return slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
-                         prm[_P_MIN_ANGLE], rows)
+    m = slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
+                      prm[_P_MIN_ANGLE], rows)
+    if prm[_P_AREA_F32] != 0.0:
+        _slices_f32(rows, m, x, y, heading)
+    return m
 
 
 @njit(cache=True)
@@ -144,7 +261,11 @@ def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, pr
                              pring, prows, prm)
         vm = _polygon_slices(virt[b, 0], virt[b, 1], virt[b, 2], vsegs[b], vn, vns, vfw, viw,
                              vring, vrows, prm)
-        decide_frame(prows, pm, vrows, vm, phys[b, 2], delta[b], prm, res)
+        if prm[_P_AREA_F32] != 0.0:
+            decide_frame_f32(prows, pm, vrows, vm, phys[b, 0], phys[b, 1], phys[b, 2], delta[b],
+                             prm, res)
+        else:
+            decide_frame(prows, pm, vrows, vm, phys[b, 2], delta[b], prm, res)
         g_rot[b] = res[_R_ROT]
         g_trans[b] = res[_R_TRANS]
         g_curv[b] = res[_R_CURV]
@@ -199,6 +320,7 @@ class VisPoly(BaseController):
 
     name = "vispoly"
     default_reset = "r2fd"
+    authors_pose_cos = "float"  # their Vis-Poly build resolves user_state.cpp's cos to cosf
     ORDERED = (("min_translation_gain", "max_translation_gain"),)
     PARAMS = param_table(
         Param(name="away_rotation_gain", default=MIN_ROTATION_GAIN, kind=float, low=0.0, low_open=True,
@@ -237,10 +359,23 @@ class VisPoly(BaseController):
         self._scratch: tuple[_Scratch, _Scratch] | None = None
 
     def bind(self, world: World, n_slots: int) -> None:
-        """Allocate the gain buffers and the visibility scratch for ``world``'s environments."""
+        """Allocate the gain buffers and the visibility scratch for ``world``'s environments;
+        with ``simulation.arithmetic: authors`` slice areas are compared in the authors' float32
+        (docs/model.md#arithmetic)."""
         super().bind(world, n_slots)
         self._scratch = tuple(_Scratch(e.n_segs, e.n_static_segs)
                               for e in (world.physical, world.virtual))
+        self._prm[_P_AREA_F32] = 0.0
+        if world.rules.authors_arithmetic:
+            changed = [k for k in ("bisector", "narrow", "translation", "eligibility")
+                       if self.params[k] != self.PARAMS[k].default]
+            if changed:
+                raise ConfigError(
+                    f"controller {self.name!r}: simulation.arithmetic 'authors' computes the "
+                    f"authors' code in their float32; {', '.join(changed)} other than the "
+                    "default (their code) has no such counterpart (use arithmetic: float64)")
+            self._prm[_P_AREA_F32] = 1.0
+            self._prm[_P_CURV_F32] = float(curvature_rate_f32(float(self.params["curvature_radius_m"])))
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""

@@ -9,6 +9,14 @@ from numba import njit
 
 from walker.defaults import R2FD_DIRECTIONS, R2FD_FACING_EPS
 from walker.geometry import facing_normal, nearest_object, ray_cast
+from walker.geometry.float32 import (
+    normal_to_point_f32,
+    r2fd_directions_f32,
+    rad_2_vec_f32,
+    ray_distance_f32,
+    slot_walls_f32,
+    wall_buffers_f32,
+)
 from walker.observation import Observation
 from walker.params import Param
 from walker.resets.base import ResetPolicy
@@ -39,6 +47,53 @@ def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, n_dirs, eps, corner
                 best = loss
                 bx = dx
                 by = dy
+        out[i, 0] = bx
+        out[i, 1] = by
+
+
+_F32 = np.float32
+
+
+@njit(cache=True)
+def _r2fd_f32(slots, phys, virt, psegs, pseg_obj, pn, pns, pstatic, pbuf, vsegs, vn, vns,
+              vstatic, vbuf, dirs, eps, corner_normal, out):
+    """R2FD as the authors' ``reset_to_forward_distance::reset`` computes it, in float32.
+
+    The nearest edge is walker's (the same edge as theirs); its normal is their
+    ``normal_to_point`` in float32 (the corner normal, when the world asks for it, is walker's,
+    rounded). Directions, ray distances and losses are float32; the first direction with the
+    smallest loss wins (strict ``<``), as in their loop.
+    """
+    for i in range(slots.shape[0]):
+        b = slots[i]
+        px = _F32(phys[b, 0])
+        py = _F32(phys[b, 1])
+        _, s, _ = nearest_object(phys[b, 0], phys[b, 1], psegs[b], pseg_obj, pn)
+        if corner_normal:
+            n64x, n64y = facing_normal(phys[b, 0], phys[b, 1], psegs[b, s, 0], psegs[b, s, 1],
+                                       psegs[b, s, 2], psegs[b, s, 3], True)
+            nx = _F32(n64x)
+            ny = _F32(n64y)
+        else:
+            nx, ny = normal_to_point_f32(_F32(psegs[b, s, 0]), _F32(psegs[b, s, 1]),
+                                         _F32(psegs[b, s, 2]), _F32(psegs[b, s, 3]), px, py)
+        mp = slot_walls_f32(pstatic, psegs[b], pns, pn, pbuf)
+        mv = slot_walls_f32(vstatic, vsegs[b], vns, vn, vbuf)
+        hx, hy = rad_2_vec_f32(_F32(virt[b, 2]))
+        dv = ray_distance_f32(_F32(virt[b, 0]), _F32(virt[b, 1]), hx, hy, vbuf, mv)
+        best = np.inf
+        bx = np.float64(nx)  # no eligible direction cannot happen; fall back to n
+        by = np.float64(ny)
+        for k in range(dirs.shape[0]):
+            dx = dirs[k, 0]
+            dy = dirs[k, 1]
+            if dx * nx + dy * ny < eps:
+                continue
+            loss = abs(ray_distance_f32(px, py, dx, dy, pbuf, mp) - dv)
+            if loss < best:
+                best = loss
+                bx = np.float64(dx)
+                by = np.float64(dy)
         out[i, 0] = bx
         out[i, 1] = by
 
@@ -77,13 +132,26 @@ class R2FD(ResetPolicy):
         super().bind(world, n_slots)
         choice = self.params["normal"]
         self._corner = (world.rules.corner_normal if choice == "auto" else choice == "corner")
+        self._f32 = None
+        if world.rules.authors_arithmetic:
+            self._f32 = (wall_buffers_f32(world.physical), wall_buffers_f32(world.virtual),
+                         r2fd_directions_f32(R2FD_DIRECTIONS))
 
     def directions(self, obs: Observation, slots: np.ndarray) -> np.ndarray:
+        """Target directions; in float32 as the authors compute them when the bound world's
+        ``simulation.arithmetic`` is ``authors`` (docs/model.md#arithmetic)."""
         out = np.empty((len(slots), 2))
         p, v = obs.physical, obs.virtual
         corner = getattr(self, "_corner", None)
         if corner is None:  # not bound: the default rules
             corner = self.params["normal"] != "line"
+        f32 = getattr(self, "_f32", None)
+        if f32 is not None:
+            (pstatic, pbuf), (vstatic, vbuf), dirs = f32
+            _r2fd_f32(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs,
+                      p.n_static_segs, pstatic, pbuf, v.segs, v.n_segs, v.n_static_segs, vstatic,
+                      vbuf, dirs, _F32(R2FD_FACING_EPS), corner, out)
+            return out
         _r2fd(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs, v.segs,
               v.n_segs, R2FD_DIRECTIONS, R2FD_FACING_EPS, corner, out)
         return out

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from walker.geometry import (
@@ -29,6 +30,14 @@ from walker.geometry import (
     segments_intersect,
     signed_angle,
     wrap_angle,
+)
+from walker.geometry.float32 import (
+    TWO_PI_F32,
+    clamp_rotation_f32,
+    fmod_f32,
+    rad_2_vec_f32,
+    signed_angle_f32,
+    virtual_turn_f32,
 )
 from walker.world import ObjectKind
 
@@ -62,12 +71,15 @@ TRACE_COLUMNS = (
 @njit(cache=True)
 def prepare_frame(
     live, mode, reset_timer, post_dyn, cursor, n_entries, entries, q_pos, q_len, queue,
-    prev, entry, delta, decide, from_path,
+    prev, entry, delta, decide, from_path, authors=False,
 ):
     """Timer management and the next entry of every live slot (ref §3 step 2.1, §4).
 
     Reset entries (queued by :func:`start_resets`) come before the path's entries. ``decide[b]``
-    is true where the controller must be asked (normal mode).
+    is true where the controller must be asked (normal mode). With ``authors`` (``simulation.
+    arithmetic: authors``) the virtual turn dθ is measured as the authors' ``user_state::step``
+    does, in float32 (:func:`walker.geometry.float32.virtual_turn_f32`): for two float32 entry
+    headings it is then exactly their dθ (docs/model.md#arithmetic).
     """
     for b in range(live.shape[0]):
         if not live[b]:
@@ -94,9 +106,11 @@ def prepare_frame(
             from_path[b] = True
         delta[b, 0] = entry[b, 0] - prev[b, 0]
         delta[b, 1] = entry[b, 1] - prev[b, 1]
-        delta[b, 2] = signed_angle(
-            math.cos(prev[b, 2]), math.sin(prev[b, 2]), math.cos(entry[b, 2]), math.sin(entry[b, 2])
-        )
+        if authors:
+            delta[b, 2] = virtual_turn_f32(np.float32(prev[b, 2]), np.float32(entry[b, 2]))
+        else:
+            delta[b, 2] = signed_angle(math.cos(prev[b, 2]), math.sin(prev[b, 2]),
+                                       math.cos(entry[b, 2]), math.sin(entry[b, 2]))
         decide[b] = mode[b] == MODE_OK
 
 
@@ -170,14 +184,64 @@ def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_st
 
 
 @njit(cache=True)
+def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt, dt,
+                double_cos):
+    """The authors' pose update (``user_state::step``, ``src/user_state.cpp`` at 1978288) in
+    float32, for one slot.
+
+    Their heading is kept as they keep it (``fmod(θ, 2π)`` after a redirected or reset turn,
+    negative values included, unwrapped otherwise); a turning frame with rotation gain exactly 1
+    is their "no redirection" unit, whose turn is not followed by the ``fmod`` (the bundled
+    controllers' redirected turns never have gain 1). Gains arrive as float32 values.
+
+    The step ``x_off = cos(θ)·dpos`` calls an unqualified ``cos`` of a float, which resolves
+    differently in different builds of the same file: ``double_cos`` is C's double ``cos``, the
+    product then taken in double and rounded once (their ARC build); otherwise ``cosf`` and a
+    float product (their Vis-Poly build). Each matches its own trace step for step.
+    """
+    f32 = np.float32
+    dx = f32(delta[b, 0])
+    dy = f32(delta[b, 1])
+    dpos = math.sqrt(dx * dx + dy * dy)
+    dth = f32(delta[b, 2])
+    th = f32(phys[b, 2])
+    two_pi = TWO_PI_F32
+    if normal:
+        g = f32(g_rot[b])
+        if dth != 0.0:
+            th = th + dth * g
+            if g != 1.0:
+                th = fmod_f32(th, two_pi)
+        if dpos != 0.0:
+            dpos = dpos * f32(g_trans[b])
+            if curv[b] != 0.0:
+                th = th + f32(dt) * f32(curv[b])
+        virt[b, 0] = entry[b, 0]
+        virt[b, 1] = entry[b, 1]
+        virt[b, 2] = fmod_f32(f32(entry[b, 2]), two_pi)
+    else:
+        th = fmod_f32(th + dth * f32(reset_gain[b]), two_pi)
+    if double_cos:
+        td = np.float64(th)
+        phys[b, 0] = f32(phys[b, 0]) + f32(math.cos(td) * np.float64(dpos))
+        phys[b, 1] = f32(phys[b, 1]) + f32(math.sin(td) * np.float64(dpos))
+    else:
+        phys[b, 0] = f32(phys[b, 0]) + math.cos(th) * dpos
+        phys[b, 1] = f32(phys[b, 1]) + math.sin(th) * dpos
+    phys[b, 2] = th
+
+
+@njit(cache=True)
 def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt,
-                 old_phys, old_virt, dt):
+                 old_phys, old_virt, dt, authors=False, authors_double_cos=True):
     """Pose update of every live slot (ref §4).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
     (turning frames), then on walking frames the curvature rate turns it ``curv·dt`` before the
     step of ``g_trans·|Δp|`` along the new heading. Reset mode: the physical heading turns
-    ``reset_gain·dθ`` and the virtual pose stays frozen (ref §6.2).
+    ``reset_gain·dθ`` and the virtual pose stays frozen (ref §6.2). With ``authors``
+    (``simulation.arithmetic: authors``) the same update in the authors' float32
+    (:func:`_motion_f32` with ``authors_double_cos``, docs/model.md#arithmetic).
     """
     for b in range(live.shape[0]):
         if not live[b]:
@@ -185,6 +249,10 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, p
         for i in range(3):
             old_phys[b, i] = phys[b, i]
             old_virt[b, i] = virt[b, i]
+        if authors:
+            _motion_f32(b, decide[b], delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt,
+                        dt, authors_double_cos)
+            continue
         dth = delta[b, 2]
         dpos = math.hypot(delta[b, 0], delta[b, 1])
         th = phys[b, 2]
@@ -316,6 +384,7 @@ def start_resets(
     slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain, resets,
     reset_frames, n_turn_frames, turn_step, antiparallel_fix, post_dyn, post_dyn_frames,
     dyn_nearest, pause_v, pause_v_frames, pause_p, pause_p_frames, cool_p, stall,
+    prev=None, authors_turn_step=0.0,
 ):
     """Begin the resets of ``slots`` toward ``directions`` (len, 2) (ref §6.2, resets §1.1).
 
@@ -327,28 +396,58 @@ def start_resets(
     Moving obstacles pause (virtual: the frozen window; physical: longer, ref §8.2); a physical
     one that has just stood still for its longest run walks on first (``cool_p``, see
     :func:`advance_moving`).
+
+    With ``prev`` (the last consumed entries) and ``authors_turn_step`` (float32 ``angle_per_dt``)
+    the turn is computed as the authors' ``resetter::reorient_to_target`` does, in float32
+    (``simulation.arithmetic: authors``, docs/model.md#arithmetic): the angle to
+    ``normalize((p + d) − p)``, the complement and the gain in float32, and the queued headings
+    accumulated from ``fmod(θ_entry, 2π)`` with ``clamp_rotation`` in float32.
     """
     for i in range(slots.shape[0]):
         b = slots[i]
-        hx = math.cos(phys[b, 2])
-        hy = math.sin(phys[b, 2])
         dx = directions[i, 0]
         dy = directions[i, 1]
-        a = signed_angle(hx, hy, dx, dy)
-        if antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
-            a = math.pi
-        sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
-        c = -sa * (2.0 * math.pi - abs(a))
-        reset_gain[b] = abs(c) / (2.0 * math.pi)
-        sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
-        # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
-        h = virt[b, 2]
         n = n_turn_frames
-        queue[b, n, 2] = h
-        for k in range(1, n + 1):
-            h = h - sc * turn_step
-            h = h % (2.0 * math.pi)
-            queue[b, n - k, 2] = h
+        if prev is not None:
+            px = np.float32(phys[b, 0])
+            py = np.float32(phys[b, 1])
+            tx = np.float32(px + np.float32(dx)) - px  # normalize(target - phys_pos), target = p + d
+            ty = np.float32(py + np.float32(dy)) - py
+            ll = math.sqrt(tx * tx + ty * ty)
+            if ll != 0.0:
+                tx = tx / ll
+                ty = ty / ll
+            hx, hy = rad_2_vec_f32(np.float32(phys[b, 2]))
+            a32 = signed_angle_f32(hx, hy, tx, ty)
+            if antiparallel_fix and a32 == 0.0 and hx * tx + hy * ty < 0.0:
+                a32 = np.float32(math.pi)
+            sa = 1.0 if a32 > 0.0 else (-1.0 if a32 < 0.0 else 0.0)
+            c32 = (TWO_PI_F32 - abs(a32)) * np.float32(-sa)
+            reset_gain[b] = abs(c32) / TWO_PI_F32
+            sc = 1.0 if c32 > 0.0 else (-1.0 if c32 < 0.0 else 0.0)
+            step32 = np.float32(authors_turn_step) * np.float32(sc) * np.float32(-1.0)
+            h32 = fmod_f32(np.float32(prev[b, 2]), TWO_PI_F32)
+            queue[b, n, 2] = h32
+            for k in range(1, n + 1):
+                h32 = clamp_rotation_f32(h32 + step32, TWO_PI_F32)
+                queue[b, n - k, 2] = h32
+        else:
+            hx = math.cos(phys[b, 2])
+            hy = math.sin(phys[b, 2])
+            a = signed_angle(hx, hy, dx, dy)
+            if antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
+                a = math.pi
+            sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+            c = -sa * (2.0 * math.pi - abs(a))
+            reset_gain[b] = abs(c) / (2.0 * math.pi)
+            sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
+            # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
+            h = virt[b, 2]
+            queue[b, n, 2] = h
+            for k in range(1, n + 1):
+                h = h - sc * turn_step
+                h = h % (2.0 * math.pi)
+                queue[b, n - k, 2] = h
         for j in range(n + 1):
             queue[b, j, 0] = virt[b, 0]
             queue[b, j, 1] = virt[b, 1]

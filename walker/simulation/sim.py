@@ -29,6 +29,7 @@ from walker.defaults import (
     VIRTUAL_PAUSE_EXTRA_FRAMES,
 )
 from walker.geometry import nearest_object
+from walker.geometry.float32 import turn_step_f32
 from walker.observation import EnvView, Observation, readonly_view
 from walker.paths import TrialPath, generate_trial
 from walker.resets.base import ResetPolicy
@@ -230,6 +231,10 @@ class BatchSimulation:
         user = world.user
         self.dt = user.timestep_s
         self.n_turn = user.reset_frames
+        # simulation.arithmetic: authors: the reset turn in the authors' float32 (frame.start_resets)
+        self._authors_turn_step = float(turn_step_f32(user.turn_speed_rad_per_s, user.timestep_s))
+        # ... and the pose update's cos of the authors' build of this controller
+        self._authors_double_cos = getattr(controller, "authors_pose_cos", "double") == "double"
         controller.bind(world, B)
         policy.bind(world, B)
         # the body's contact with physical geometry is measured exactly in walker.simulation.frame; pymunk's
@@ -307,8 +312,12 @@ class BatchSimulation:
         self.n_entries[b] = n
         self.path_index[b] = trial.path_index
         ps, vs = trial.physical_start, trial.virtual_start
-        self.phys[b] = (ps.x_m, ps.y_m, math.remainder(ps.heading_rad, 2 * math.pi))
-        self.virt[b] = (vs.x_m, vs.y_m, math.remainder(vs.heading_rad, 2 * math.pi))
+        if self.rules.authors_arithmetic:  # the authors keep their float32 headings unwrapped
+            self.phys[b] = [float(np.float32(v)) for v in (ps.x_m, ps.y_m, ps.heading_rad)]
+            self.virt[b] = [float(np.float32(v)) for v in (vs.x_m, vs.y_m, vs.heading_rad)]
+        else:
+            self.phys[b] = (ps.x_m, ps.y_m, math.remainder(ps.heading_rad, 2 * math.pi))
+            self.virt[b] = (vs.x_m, vs.y_m, math.remainder(vs.heading_rad, 2 * math.pi))
         self.prev[b] = (vs.x_m, vs.y_m, vs.heading_rad)
         for a in (self.cursor, self.q_pos, self.q_len, self.mode, self.reset_timer, self.post_dyn,
                   self.frames, self.reset_frames, self.resets, self.undone, self.vcontacts,
@@ -391,7 +400,8 @@ class BatchSimulation:
         self.first[:] = self.frames == 0
         K.prepare_frame(self.live, self.mode, self.reset_timer, self.post_dyn, self.cursor,
                         self.n_entries, self.entries, self.q_pos, self.q_len, self.queue,
-                        self.prev, self.entry, self.delta, self.decide, self.from_path)
+                        self.prev, self.entry, self.delta, self.decide, self.from_path,
+                        self.rules.authors_arithmetic)
         for m in (pm, vm):
             if m.k:
                 K.advance_moving(self.live, self.from_path, self.cursor, m.tracks, m.track_len,
@@ -403,7 +413,8 @@ class BatchSimulation:
         gains = self.controller.decide(self.obs)
         K.apply_motion(self.live, self.decide, self.delta, self.entry, gains.rotation,
                        gains.translation, gains.curvature_rad_per_s, self.reset_gain, self.phys,
-                       self.virt, self.old_phys, self.old_virt, self.dt)
+                       self.virt, self.old_phys, self.old_virt, self.dt,
+                       self.rules.authors_arithmetic, self._authors_double_cos)
         self.phys_space.step(self.old_phys[:, :2], self.phys[:, :2], self.dt,
                              pm.old_centres, pm.centres)
         self.virt_space.step(self.old_virt[:, :2], self.virt[:, :2], self.dt,
@@ -471,6 +482,7 @@ class BatchSimulation:
             self.world.user.turn_step_rad, self.options.antiparallel_fix, self.post_dyn,
             POST_DYNAMIC_RESET_FRAMES, dyn, self.vm.pause, self.n_turn + VIRTUAL_PAUSE_EXTRA_FRAMES,
             self.pm.pause, self.n_turn + PHYSICAL_PAUSE_EXTRA_FRAMES, self.pm.cool, self.stall,
+            *((self.prev, self._authors_turn_step) if self.rules.authors_arithmetic else ()),
         )
 
     def _escape(self, slots: np.ndarray, dirs: np.ndarray) -> None:
@@ -500,3 +512,4 @@ class BatchSimulation:
             for name, m in (("physical", self.pm), ("virtual", self.vm)):
                 if m.k:
                     self._mtraces[b][name].append(m.centres[b].copy())
+
