@@ -42,6 +42,7 @@ IDENTITY_ROTATION_GAIN = 1.0
 """``g_prev`` of the rotation smoothing at the start of a trial (ref §9 step 4)."""
 
 SMOOTHING_MODES = ("authors", "working")
+MEMORY_MODES = ("trial", "run")
 
 # Layout of the packed parameter vector handed to the kernel (one array instead of many scalars
 # keeps the per-frame call cheap).
@@ -238,7 +239,11 @@ class ARC(BaseController):
       skip only global frame 0 (ref §3). In walker every trial is independent of the others and of
       its slot, so the first-frame exception applies at each trial's first frame
       (``obs.first_frame``) and ``L_prev`` starts at −1 (and ``g_prev`` at 1) in every trial
-      (:meth:`start_trial`).
+      (:meth:`start_trial`). ``memory="run"`` does what the authors do: path k starts from path
+      k−1's ``L_prev`` and its first frame is redirected; the simulation then walks the paths of
+      a run as one chain (docs/model.md#arc-memory), which gives the same results for any number
+      of workers or slots and for resumed runs, at the cost of walking paths 0..k−1 in every
+      process that needs path k.
     * A virtual forward distance of 0 (only possible on an edge) gives the maximum translation
       gain, the limit of ``P_N/V_N``.
     """
@@ -272,6 +277,13 @@ class ARC(BaseController):
               cite="ref §9 step 4 quirk, §14 item 8",
               doc="'authors': g_prev is never updated (gains 0.95875 / 1.03); 'working': g_prev "
                   "is the last turning frame's gain"),
+        Param(name="memory", default="trial", kind=str, choices=MEMORY_MODES,
+              cite="docs/model.md#arc-memory (run: github.com/pasumi/pasumi src/arc.cpp at "
+                   "94e7159, prev_loss is never reset and only timestep 0 is skipped)",
+              doc="'trial': L_prev and the first-frame exception start afresh in every trial "
+                  "(trials independent); 'run': as the authors, L_prev passes from each path to "
+                  "the next and only path 0's first frame is skipped, so the paths of a run are "
+                  "walked as one chain in path order"),
     )
 
     def __init__(self, **params: Any) -> None:
@@ -287,14 +299,17 @@ class ARC(BaseController):
         self._prm[_P_FULL_LOSS] = p["full_curvature_loss_m"]
         self._prm[_P_SMOOTH] = p["smoothing_factor"]
         self._working = p["smoothing"] == "working"
+        self._run_memory = p["memory"] == "run"
         self.prev_loss_m = np.zeros(0)
         self.prev_rotation_gain = np.zeros(0)
+        self._fresh = np.zeros(0, dtype=np.bool_)
 
     def bind(self, world: World, n_slots: int) -> None:
         """Allocate the per-slot memory (``L_prev``, ``g_prev``) for ``n_slots`` slots."""
         super().bind(world, n_slots)
         self.prev_loss_m = np.full(n_slots, INITIAL_PREV_LOSS_M)
         self.prev_rotation_gain = np.full(n_slots, IDENTITY_ROTATION_GAIN)
+        self._fresh = np.ones(n_slots, dtype=np.bool_)
         self._f32 = None
         if world.rules.authors_arithmetic:  # docs/model.md#arithmetic
             self._f32 = (wall_buffers_f32(world.physical), wall_buffers_f32(world.virtual),
@@ -304,6 +319,22 @@ class ARC(BaseController):
         """Forget ``slot``'s memory: ``L_prev = −1``, ``g_prev = 1`` (see Notes)."""
         self.prev_loss_m[slot] = INITIAL_PREV_LOSS_M
         self.prev_rotation_gain[slot] = IDENTITY_ROTATION_GAIN
+        self._fresh[slot] = True
+
+    @property
+    def carries_memory(self) -> bool:
+        """``memory="run"``: the authors' L_prev passes from each path to the next."""
+        return self._run_memory
+
+    def memory(self, slot: int):
+        """``(L_prev, g_prev)`` at the end of ``slot``'s trial."""
+        return (float(self.prev_loss_m[slot]), float(self.prev_rotation_gain[slot]))
+
+    def restore_memory(self, slot: int, memory) -> None:
+        """Continue from the previous path's ``(L_prev, g_prev)``; this trial's first frame is
+        then redirected like any other (the authors skip only the run's first frame)."""
+        self.prev_loss_m[slot], self.prev_rotation_gain[slot] = memory
+        self._fresh[slot] = False
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
@@ -313,16 +344,17 @@ class ARC(BaseController):
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
         p, v, g = obs.physical, obs.virtual, self.gains
+        first = obs.first_frame & self._fresh if self._run_memory else obs.first_frame
         f32 = getattr(self, "_f32", None)
         if f32 is not None:
             (pstatic, pbuf), (vstatic, vbuf), full = f32
-            arc_kernel_f32(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
+            arc_kernel_f32(obs.decide, first, obs.physical_pose, obs.virtual_pose,
                            obs.virtual_delta, p.segs, p.n_segs, p.n_static_segs, pstatic, pbuf,
                            v.segs, v.n_segs, v.n_static_segs, vstatic, vbuf, self._prm, full,
                            self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
                            g.translation, g.curvature_rad_per_s)
             return g
-        arc_kernel(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
+        arc_kernel(obs.decide, first, obs.physical_pose, obs.virtual_pose,
                    obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, self._prm,
                    self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
                    g.translation, g.curvature_rad_per_s)

@@ -82,6 +82,21 @@ class BaseController(ABC):
     def start_trial(self, slot: int) -> None:
         return None
 
+    @property
+    def carries_memory(self) -> bool:
+        """Does a trial's memory pass on to the next trial of the run (the authors' run-long
+        state, e.g. ARC's ``memory="run"``)? Then :meth:`walker.simulation.sim.BatchSimulation.run`
+        walks the paths of a run as one chain, in path order (docs/model.md#arc-memory)."""
+        return False
+
+    def memory(self, slot: int):
+        """What ``slot``'s finished trial hands on to the next one (when :attr:`carries_memory`)."""
+        return None
+
+    def restore_memory(self, slot: int, memory) -> None:
+        """Continue in ``slot`` from the :meth:`memory` of the previous trial of the run."""
+        return None
+
     @abstractmethod
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (returns the reused ``self.gains``)."""

@@ -11,8 +11,10 @@ batch or on the batch size: slots never interact (physics filters, per-slot cont
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -281,6 +283,7 @@ class BatchSimulation:
         self.first = z(B, dtype=np.bool_)
         self.generation_time_s = 0.0
         """Wall time spent generating paths (excluded from frame-rate benchmarks)."""
+        self._carry = None  # the previous trial's controller memory (controllers that carry it)
         self._traces: list[list[np.ndarray]] = [[] for _ in range(B)]
         self._mtraces: list[dict[str, list[np.ndarray]]] = [{} for _ in range(B)]
         self.obs = Observation(
@@ -336,6 +339,8 @@ class BatchSimulation:
         self._traces[b] = []
         self._mtraces[b] = {"physical": [], "virtual": []}
         self.controller.start_trial(b)
+        if self._carry is not None and getattr(self.controller, "carries_memory", False):
+            self.controller.restore_memory(b, self._carry)
         self.policy.start_trial(b)
         self.live[b] = True
 
@@ -363,14 +368,30 @@ class BatchSimulation:
 
     def run(self, path_indices: Iterable[int]) -> Iterator[TrialResult]:
         """Simulate trials ``path_indices`` (paths generated from the seed); yield each result as
-        soon as its trial is done."""
-        return self.run_trials(
-            generate_trial(self.world, self.seed, int(i)) for i in path_indices
-        )
+        soon as its trial is done.
+
+        A controller whose memory passes from one path to the next (``carries_memory``, e.g.
+        ARC's ``memory="run"``) makes the run one chain: path k is walked after paths 0..k−1,
+        in one slot, starting from path k−1's memory. The chain is kept per process
+        (:func:`_chain_results`), so any set of paths, in any order, in any process, gives the
+        results of the serial run.
+        """
+        indices = [int(i) for i in path_indices]
+        if getattr(self.controller, "carries_memory", False):
+            return iter(_chain_results(self, indices))
+        return self.run_trials(generate_trial(self.world, self.seed, i) for i in indices)
 
     def run_trials(self, trials: Iterable[TrialPath]) -> Iterator[TrialResult]:
         """Simulate the given trials (e.g. hand-made or pre-recorded paths); yield each result as
-        soon as its trial is done. Trials are taken from the iterable only when a slot frees up."""
+        soon as its trial is done. Trials are taken from the iterable only when a slot frees up.
+
+        With a controller that ``carries_memory`` the trials are walked one after the other in
+        the order given (one slot only), each starting from the previous one's memory.
+        """
+        carries = getattr(self.controller, "carries_memory", False)
+        if carries and self.n_slots != 1:
+            raise ValueError(f"controller {self.controller.name!r} carries its memory from one "
+                             "trial to the next: run its trials with n_slots=1 (run() does)")
         pending = iter(trials)
         for b in range(self.n_slots):
             self._load_next(b, pending)
@@ -380,7 +401,10 @@ class BatchSimulation:
             live = np.flatnonzero(self.live)
             self.wall[live] += (time.perf_counter() - t0) / len(live)
             for b in np.flatnonzero(self.done & self.live):
-                yield self._result(b)
+                result = self._result(b)
+                if carries:
+                    self._carry = self.controller.memory(b)
+                yield result
                 self.live[b] = False
                 self._load_next(b, pending)
 
@@ -513,3 +537,71 @@ class BatchSimulation:
                 if m.k:
                     self._mtraces[b][name].append(m.centres[b].copy())
 
+
+# --- runs walked as one chain (controllers whose memory passes from path to path) -------------
+@dataclass(slots=True)
+class _Chain:
+    results: list[TrialResult]
+    memory: object = None
+    """The controller's memory after ``results[-1]``."""
+
+
+_CHAINS: OrderedDict[tuple, _Chain] = OrderedDict()
+_MAX_CHAINS = 8
+
+
+def _world_fingerprint(world: World) -> str:
+    """A digest of everything a trial of ``world`` depends on."""
+    h = hashlib.sha256()
+    for env in (world.physical, world.virtual):
+        for ring in (env.boundary, *env.obstacles):
+            h.update(np.ascontiguousarray(ring, dtype=np.float64).tobytes())
+            h.update(b"|")
+        for m in env.moving_obstacles:
+            h.update(repr((m.radius_m, m.sides, m.motion, m.loop)).encode())
+            if m.trajectory is not None:
+                h.update(np.ascontiguousarray(m.trajectory, dtype=np.float64).tobytes())
+        h.update(b"#")
+    h.update(repr((world.user, world.path.model, sorted(world.path.params.items()),
+                   world.rules, world.physical.center)).encode())
+    return h.hexdigest()
+
+
+def _plugin_key(obj) -> tuple:
+    return (type(obj).__module__, type(obj).__qualname__,
+            tuple(sorted((k, repr(v)) for k, v in obj.params.items())))
+
+
+def _chain_results(sim: BatchSimulation, indices: list[int]) -> list[TrialResult]:
+    """Results of paths ``indices`` of ``sim``'s run walked as one chain (path 0, 1, 2, ... in one
+    slot, each from the previous one's controller memory), extending the process's cached chain
+    as far as needed. Traced runs are not cached (their traces are kept for ``indices`` only)."""
+    if not indices:
+        return []
+    trace = sim.options.trace
+    key = None if trace else (_world_fingerprint(sim.world), _plugin_key(sim.controller),
+                              _plugin_key(sim.policy), sim.seed, sim.options)
+    chain = _CHAINS.get(key) if key is not None else None
+    if chain is None:
+        chain = _Chain(results=[])
+    need = max(indices)
+    if len(chain.results) <= need:
+        ctrl = type(sim.controller)(**dict(sim.controller.params))
+        policy = type(sim.policy)(**dict(sim.policy.params))
+        one = BatchSimulation(sim.world, ctrl, policy, seed=sim.seed, n_slots=1,
+                              options=sim.options)
+        one._carry = chain.memory
+        wanted = set(indices)
+        start = len(chain.results)
+        for r in one.run_trials(generate_trial(sim.world, sim.seed, k)
+                                for k in range(start, need + 1)):
+            if trace and r.path not in wanted:
+                r = dataclasses.replace(r, trace=None, moving_trace=None)
+            chain.results.append(r)
+        chain.memory = one._carry
+    if key is not None:
+        _CHAINS[key] = chain
+        _CHAINS.move_to_end(key)
+        while len(_CHAINS) > _MAX_CHAINS:
+            _CHAINS.popitem(last=False)
+    return [chain.results[i] for i in indices]
