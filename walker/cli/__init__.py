@@ -25,12 +25,15 @@ from walker.cli.args import (
     _seed,
     _world_file,
     add_execution_options,
+    add_stream_options,
     add_trial_options,
+    check_streams,
     check_world_settings,
     controller_specs,
     progress_bar,
     sim_options,
 )
+from walker.defaults import AUTHORS_SEED, DEFAULT_SEED
 from walker.errors import ConfigError, WalkerError
 
 __all__ = ["main", "build_parser"]
@@ -81,12 +84,17 @@ def build_parser() -> argparse.ArgumentParser:
     p._sub = "paper"
     p.add_argument("--paths", type=_positive_int, default=100, metavar="N",
                    help="paths per experiment (default: %(default)s, as in the paper)")
-    p.add_argument("--seed", type=_seed, default=0, help="run seed (default: %(default)s)")
+    p.add_argument("--seed", type=_seed, default=None,
+                   help=f"run seed (default: {DEFAULT_SEED}; with --rng c_rand {AUTHORS_SEED}, "
+                        "the authors' srand seed)")
     add_execution_options(p)
     p.add_argument("--experiments", default="exp1,exp2,exp3,exp4", metavar="LIST",
                    help="comma-separated subset of exp1,exp2,exp3,exp4 (default: all)")
     p.add_argument("--hull-check", action="store_true",
                    help="walker's whole-body rules instead of the authors' centre-only check")
+    add_stream_options(p)
+    p.epilog = ("--rng c_rand draws the paths of Experiments 1-3 from the authors' C rand() "
+                "stream; Experiment 4's ORCA paths have no such stream and stay numpy's.")
 
     p = sub.add_parser("experiment", help="run a study file (worlds × controllers × paths)",
                        description="Run the study a study file describes (docs/studies.md) and "
@@ -142,6 +150,7 @@ def _cmd_run(args) -> int:
 
     world = load_world(args.world)
     check_world_settings(world)
+    check_streams([world], args.rng, args.seed)
     [spec] = controller_specs([args.controller], args.param, args.reset, args.reset_param)
     options = sim_options(args, trace=args.trace)
     study = Study(worlds=(args.world,), controllers=(spec,), paths=args.paths, seed=args.seed,
@@ -200,6 +209,11 @@ def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) 
     if paper:
         rules = (" with the whole-body rules (--hull-check)" if study.options.hull_check
                  else " with the authors' rules")
+        if study.options.rng == "c_rand":
+            rules += (f", on the authors' C rand() streams (seed {study.seed}; Exp 4's ORCA "
+                      "paths: numpy)")
+        if study.options.arithmetic == "authors":
+            rules += ", in the authors' float32 arithmetic"
         text = (f"# walker{rules} vs the paper (Williams, Bera & Manocha 2021)\n\n"
                 + paper_tables(comps))
         (out / "paper.md").write_text(text)
@@ -213,7 +227,9 @@ def _cmd_compare(args) -> int:
     from walker.simulation.experiment import Study
 
     for w in args.worlds:
-        check_world_settings(load_world(w))
+        world = load_world(w)
+        check_world_settings(world)
+        check_streams([world], args.rng, args.seed)
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     specs = controller_specs(names, args.param, args.reset, args.reset_param)
     study = Study(worlds=tuple(args.worlds), controllers=tuple(specs), paths=args.paths,
@@ -222,7 +238,7 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_paper(args) -> int:
-    from walker.files.worldfile import bundled_worlds
+    from walker.files.worldfile import bundled_worlds, load_world
     from walker.simulation.experiment import Study
 
     exps = [e.strip() for e in args.experiments.split(",") if e.strip()]
@@ -234,9 +250,16 @@ def _cmd_paper(args) -> int:
         worlds.append(str(bundled[e]))
     from walker.simulation.sim import SimOptions
 
+    seed = args.seed
+    if seed is None:
+        seed = AUTHORS_SEED if args.rng == "c_rand" else DEFAULT_SEED
+    if args.rng == "c_rand":  # Exp 4's ORCA paths keep numpy's streams (SimOptions.world_for)
+        loaded = [load_world(w) for w in worlds]
+        check_streams([w for w in loaded if w.path.model == "waypoints"], "c_rand", seed)
     specs = controller_specs(["vispoly", "arc", "apf", "s2c"])
-    study = Study(worlds=tuple(worlds), controllers=tuple(specs), paths=args.paths, seed=args.seed,
-                  options=SimOptions(hull_check=args.hull_check))
+    study = Study(worlds=tuple(worlds), controllers=tuple(specs), paths=args.paths, seed=seed,
+                  options=SimOptions(hull_check=args.hull_check, rng=args.rng,
+                                     arithmetic=args.arithmetic))
     return _run_and_report(study, Path(args.out), args, label="paper", paper=True)
 
 
@@ -246,7 +269,9 @@ def _cmd_experiment(args) -> int:
 
     sf = load_study(args.study)
     for w in sf.study.worlds:
-        check_world_settings(load_world(w))
+        world = load_world(w)
+        check_world_settings(world)
+        check_streams([world], sf.study.options.rng, sf.study.seed)
     return _run_and_report(sf.study, Path(args.out), args, label=sf.name)
 
 

@@ -111,6 +111,20 @@ def add_trial_options(p: argparse.ArgumentParser, *, multi: bool, one_path: bool
                         "that chooses the authors' centre-only check, e.g. the paper's")
     p.add_argument("--authors-antiparallel", action="store_true",
                    help="keep the authors' zero-gain reset for a target exactly behind the user")
+    add_stream_options(p)
+
+
+def add_stream_options(p: argparse.ArgumentParser) -> None:
+    """``--rng`` and ``--arithmetic``: the authors' random stream and float32 arithmetic."""
+    from walker.defaults import ARITHMETIC_MODES, PATH_RNGS
+
+    p.add_argument("--rng", choices=PATH_RNGS, default=None,
+                   help="random stream of waypoint paths (default: the world's path.rng, numpy): "
+                        "c_rand is the authors' C rand() stream seeded with --seed (3226288 is "
+                        "their run), one stream across the paths of a run (docs/model.md#c-rand)")
+    p.add_argument("--arithmetic", choices=ARITHMETIC_MODES, default=None,
+                   help="default: the world's simulation.arithmetic (float64); authors: the "
+                        "authors' float32 where it decides ties (docs/model.md#arithmetic)")
 
 
 def sim_options(args, *, trace: bool = False):
@@ -118,7 +132,16 @@ def sim_options(args, *, trace: bool = False):
     from walker.simulation.sim import SimOptions
 
     return SimOptions(antiparallel_fix=not args.authors_antiparallel, hull_check=args.hull_check,
-                      trace=trace)
+                      trace=trace, rng=args.rng, arithmetic=args.arithmetic)
+
+
+def check_streams(worlds, rng: str | None, seed: int) -> None:
+    """ConfigError unless every world's paths can be drawn from its stream (``--rng`` or its
+    ``path.rng``) with ``seed``: ``c_rand`` needs waypoint paths, static rooms and a 32-bit seed."""
+    from walker.paths import check_rng, path_rng
+
+    for world in worlds:
+        check_rng(world, rng or path_rng(world), seed)
 
 
 def _split_params(names: Sequence[str], params) -> dict[str, list[tuple[str, Scalar]]]:

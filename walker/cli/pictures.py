@@ -87,12 +87,13 @@ def add_parsers(sub) -> None:
 
 def _record(args):
     """Load the world and simulate the requested trial with tracing on."""
-    from walker.cli.args import check_world_settings, controller_specs, sim_options
+    from walker.cli.args import check_streams, check_world_settings, controller_specs, sim_options
     from walker.files.worldfile import load_world
     from walker.pictures.render import record_walk
 
     world = load_world(args.world)
     check_world_settings(world)
+    check_streams([world], args.rng, args.seed)
     [spec] = controller_specs([args.controller], args.param, args.reset, args.reset_param)
     return record_walk(world, spec, path=args.path, seed=args.seed, options=sim_options(args))
 
