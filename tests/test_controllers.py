@@ -1,4 +1,4 @@
-"""Conformance of every registered controller (issue 3 item 7): gains within the perceptual bounds
+"""Conformance of every registered controller: gains within the perceptual bounds
 on every frame of real walks, same seed → same run, observations and worlds never mutated,
 batched decisions equal single-slot ones."""
 
@@ -19,12 +19,17 @@ from walker.simulation.sim import BatchSimulation
 
 NAMES = sorted(CONTROLLERS)
 
-# Perceptual envelope of the bundled defaults: Steinicke et al.'s rotation 0.67–1.24 and
-# translation 0.86–1.26 (ref §1), the authors' S2C rotation gains 1.35 / 0.81 (base §1.1), and
-# curvature no stronger than the 7.5 m radius at 1 m/s (ref §1, base §1.1: 7.5 °/s).
+# Perceptual envelope of the bundled defaults: Steinicke et al.'s rotation 0.67–1.24 and translation
+# 0.86–1.26 (docs/model.md#thresholds), the authors' S2C rotation gains 1.35 / 0.81
+# (docs/model.md#s2c), and curvature no stronger than the 7.5 m radius at 1 m/s
+# (docs/model.md#thresholds, docs/model.md#s2c: 7.5 °/s).
 ROTATION = (0.67, 1.35)
 TRANSLATION = (0.86, 1.26)
 CURVATURE_RAD_PER_S = 1.0 / 7.5 + 1e-12
+# OpenRDW's Messinger APF steers up to 15 °/s near walls and turns by OpenRDW's injections
+# (P/V 1/1.49 .. 1/0.8), by design (docs/model.md#messinger-apf)
+ENVELOPE = {"messinger_apf": ((1 / 1.49 - 1e-12, 1.25 + 1e-12), TRANSLATION,
+                              math.radians(15.0) + 1e-12)}
 
 
 class Recorder(BaseController):
@@ -88,9 +93,11 @@ def test_gains_within_perceptual_bounds_and_inputs_untouched(worlds, name):
         trans = np.concatenate([r[2] for r in rec.records])
         curv = np.concatenate([r[3] for r in rec.records])
         assert np.all(np.isfinite(rot)) and np.all(np.isfinite(trans)) and np.all(np.isfinite(curv))
-        assert rot.min() >= ROTATION[0] and rot.max() <= ROTATION[1], (rot.min(), rot.max())
-        assert trans.min() >= TRANSLATION[0] and trans.max() <= TRANSLATION[1]
-        assert np.abs(curv).max() <= CURVATURE_RAD_PER_S
+        rotation, translation, curvature = ENVELOPE.get(
+            name, (ROTATION, TRANSLATION, CURVATURE_RAD_PER_S))
+        assert rot.min() >= rotation[0] and rot.max() <= rotation[1], (rot.min(), rot.max())
+        assert trans.min() >= translation[0] and trans.max() <= translation[1]
+        assert np.abs(curv).max() <= curvature
         np.testing.assert_array_equal(world.physical.segs, world_segs[0])
         np.testing.assert_array_equal(world.virtual.segs, world_segs[1])
         if name != "none":  # a redirection controller redirects

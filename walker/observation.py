@@ -32,10 +32,11 @@ class EnvView:
     position; the first ``n_static_segs`` edges are the static walls and obstacles.
     ``moving_centres`` (B, K, 2) are the moving obstacles' centres.
 
-    ``moving_hidden``: the moving obstacles have no geometry for the controllers and reset
-    policies (the authors' on-line ORCA agents, base §4.1; ``path.obstacle_geometry: none``):
-    ``n_segs`` / ``n_rings`` then cover the static geometry only, so every ray cast, visibility
-    polygon and distance query ignores them. Their centres stay in ``moving_centres``.
+    ``moving_hidden``: the moving obstacles have no geometry for the controllers and reset policies
+    (the authors' on-line ORCA agents, docs/differences.md#exp4-geometry;
+    ``path.obstacle_geometry: none``): ``n_segs`` / ``n_rings`` then cover the static geometry
+    only, so every ray cast, visibility polygon and distance query ignores them. Their centres stay
+    in ``moving_centres``.
     """
 
     env: Environment
@@ -71,20 +72,28 @@ class EnvView:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Observation:
-    """The pre-step state of every slot (ref §4: controllers see the pose before the update).
+    """The pre-step state of every slot (docs/model.md#frame-loop: controllers see the pose before the
+    update).
 
     Attributes
     ----------
     decide : (B,) bool
         Slots in normal mode this frame; only these need gains (others are resetting or empty).
     first_frame : (B,) bool
-        The trial's first frame (ARC skips it, ref §9 step 3).
+        The trial's first frame (ARC skips it, docs/model.md#arc).
     physical_pose, virtual_pose : (B, 3) float64
         ``(x_m, y_m, heading_rad)``.
     virtual_delta : (B, 3) float64
         ``(dx_m, dy_m, dθ_rad)`` of the virtual entry about to be consumed (world frame).
     physical, virtual : EnvView
+        In a trial of several users ``physical`` holds the other users' bodies as its last
+        moving obstacles (kind ``ObjectKind.USER``, docs/model.md#users).
     user : UserSpec
+    others_pose : (B, N-1, 3) float64 or None
+        The other users' physical poses ``(x_m, y_m, heading_rad)`` (slot b's j-th other user is
+        its j-th body); ``None`` for single-user trials.
+    others_present : (B, N-1) bool or None
+        Which of them are still in the room (a user who has finished has left it).
     """
 
     decide: np.ndarray
@@ -95,6 +104,8 @@ class Observation:
     physical: EnvView
     virtual: EnvView
     user: UserSpec
+    others_pose: np.ndarray | None = None
+    others_present: np.ndarray | None = None
 
     @property
     def n_slots(self) -> int:
@@ -154,7 +165,7 @@ class Observation:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Gains:
-    """Redirection gains per slot (ref §4), physical/virtual ratios.
+    """Redirection gains per slot (docs/model.md#gains), physical/virtual ratios.
 
     rotation : (B,) float64
         Physical/virtual rotation on turning frames (1 = none).
@@ -162,7 +173,7 @@ class Gains:
         Physical/virtual displacement on walking frames (1 = none).
     curvature_rad_per_s : (B,) float64
         Signed heading rate added on walking frames, positive = left (CCW); applied as
-        ``rate·dt`` before the step and not scaled by the translation gain (ref §4).
+        ``rate·dt`` before the step and not scaled by the translation gain (docs/model.md#gains).
     """
 
     rotation: np.ndarray

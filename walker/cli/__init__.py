@@ -97,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
                 "stream; Experiment 4's ORCA paths have no such stream and stay numpy's.")
 
     p = sub.add_parser("experiment", help="run a study file (worlds × controllers × paths)",
-                       description="Run the study a study file describes (docs/studies.md) and "
+                       description="Run the study a study file describes (its format: "
+                       "walker/files/studyfile.py) and "
                        "write its report.")
     p._sub = "experiment"
     p.add_argument("study", type=_world_file, metavar="STUDY", help="study file (YAML)")
@@ -154,7 +155,7 @@ def _cmd_run(args) -> int:
     [spec] = controller_specs([args.controller], args.param, args.reset, args.reset_param)
     options = sim_options(args, trace=args.trace)
     study = Study(worlds=(args.world,), controllers=(spec,), paths=args.paths, seed=args.seed,
-                  options=options)
+                  options=options, users=args.users or ())
     out = Path(args.out)
     on_results = None
     if args.trace:
@@ -233,7 +234,7 @@ def _cmd_compare(args) -> int:
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     specs = controller_specs(names, args.param, args.reset, args.reset_param)
     study = Study(worlds=tuple(args.worlds), controllers=tuple(specs), paths=args.paths,
-                  seed=args.seed, options=sim_options(args))
+                  seed=args.seed, options=sim_options(args), users=args.users or ())
     return _run_and_report(study, Path(args.out), args, label="compare")
 
 

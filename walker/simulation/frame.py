@@ -1,15 +1,15 @@
-"""Compiled kernels of one frame for a batch of trial slots (ref §3–§6).
+"""Compiled kernels of one frame for a batch of trial slots (docs/model.md#frame-loop).
 
 :mod:`walker.simulation.sim` calls them in this order every frame::
 
     prepare_frame     timers, next entry (reset queue first, then the path), virtual deltas
     advance_moving    moving obstacles: one step, or in step with the user's path entries
     controller.decide gains for the slots in normal mode (pre-update poses)
-    apply_motion      new physical / virtual poses from the gains (ref §4)
+    apply_motion      new physical / virtual poses from the gains (docs/model.md#gains)
     BatchSpace.step   pymunk moves every body; contacts are read after the step
-    finish_frame      undo (ref §5.2), consume the entry, reset trigger (ref §5.1)
+    finish_frame      undo (docs/model.md#contact), consume the entry, reset trigger (docs/model.md#facing)
     policy            reset directions for the slots whose reset starts this frame
-    start_resets      the virtual 360° turn with the long-way physical turn (ref §6.2)
+    start_resets      the virtual 360° turn with the long-way physical turn (docs/model.md#reset-execution)
 
 All state lives in arrays over slots (see :class:`walker.simulation.sim.BatchState`); a kernel touches only
 slots with ``live[b]``.
@@ -46,7 +46,9 @@ __all__ = [
     "MODE_RESET",
     "SYNC_FRAME",
     "SYNC_PATH",
+    "SYNC_USER",
     "prepare_frame",
+    "place_users",
     "advance_moving",
     "place_moving",
     "apply_motion",
@@ -57,9 +59,10 @@ __all__ = [
 
 MODE_OK = 0
 MODE_RESET = 1
-SYNC_FRAME = 0  # obstacle advances one track point per frame, pauses at resets (ref §8.2)
+SYNC_FRAME = 0  # obstacle advances one track point per frame, pauses at resets (docs/model.md#moving-pause)
 _MOVING = ObjectKind.MOVING  # numba sees module ints as constants
-SYNC_PATH = 1  # obstacle is where the track says after the user's consumed entries (base §4.4)
+SYNC_PATH = 1  # obstacle is where the track says after the user's consumed entries (docs/model.md#orca)
+SYNC_USER = 2  # another user's body: the simulation puts it where that user is (place_users)
 
 TRACE_COLUMNS = (
     "frame", "t_s", "phys_x", "phys_y", "phys_heading_rad", "virt_x", "virt_y",
@@ -73,7 +76,7 @@ def prepare_frame(
     live, mode, reset_timer, post_dyn, cursor, n_entries, entries, q_pos, q_len, queue,
     prev, entry, delta, decide, from_path, authors=False,
 ):
-    """Timer management and the next entry of every live slot (ref §3 step 2.1, §4).
+    """Timer management and the next entry of every live slot (docs/model.md#frame-loop).
 
     Reset entries (queued by :func:`start_resets`) come before the path's entries. ``decide[b]``
     is true where the controller must be asked (normal mode). With ``authors`` (``simulation.
@@ -117,7 +120,7 @@ def prepare_frame(
 @njit(cache=True)
 def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, pause, still,
                    cool, max_still, walk_after, centres, old_centres):
-    """Environment step of the moving obstacles (ref §3 step 1, §8.2).
+    """Environment step of the moving obstacles (docs/model.md#moving-obstacles).
 
     SYNC_FRAME obstacles take the next track point unless paused (they hold the last point, or
     start over when ``loop``). ``still`` counts the frames of the current pause (restarts
@@ -125,12 +128,14 @@ def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, 
     ``walk_after`` frames (``cool``; docs/model.md#moving-pause). SYNC_PATH obstacles sit where
     their track says after the entries the user will have consumed at the end of this frame, so
     they freeze with the virtual world during resets and stay collision-free with the user's ORCA
-    path (base §4.4).
+    path (docs/model.md#orca).
     """
     for b in range(live.shape[0]):
         if not live[b]:
             continue
         for k in range(tracks.shape[1]):
+            if sync[k] == SYNC_USER:
+                continue
             old_centres[b, k, 0] = centres[b, k, 0]
             old_centres[b, k, 1] = centres[b, k, 1]
             n = track_len[b, k]
@@ -159,8 +164,31 @@ def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, 
 
 
 @njit(cache=True)
+def place_users(live, phys, others, present, park_x, park_y, centres, old_centres, k0, set_old):
+    """Put the other users' bodies of every live slot where those users are now (slot
+    ``others[b, j]`` is body ``k0 + j`` of slot b); a user who has left is parked far outside the
+    room. With ``set_old`` the bodies' previous centres are kept as ``old_centres`` first (the
+    pymunk step moves them from there)."""
+    for b in range(live.shape[0]):
+        if not live[b]:
+            continue
+        for j in range(others.shape[1]):
+            k = k0 + j
+            if set_old:
+                old_centres[b, k, 0] = centres[b, k, 0]
+                old_centres[b, k, 1] = centres[b, k, 1]
+            o = others[b, j]
+            if present[o]:
+                centres[b, k, 0] = phys[o, 0]
+                centres[b, k, 1] = phys[o, 1]
+            else:
+                centres[b, k, 0] = park_x
+                centres[b, k, 1] = park_y
+
+
+@njit(cache=True)
 def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_static_ring_vertices):
-    """Rewrite the moving obstacles' polygons of every live slot (regular polygons, base §4.1)."""
+    """Rewrite the moving obstacles' polygons of every live slot (docs/model.md#moving-obstacles)."""
     for b in range(live.shape[0]):
         if not live[b]:
             continue
@@ -234,13 +262,13 @@ def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, phys,
 @njit(cache=True)
 def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt,
                  old_phys, old_virt, dt, authors=False, authors_double_cos=True):
-    """Pose update of every live slot (ref §4).
+    """Pose update of every live slot (docs/model.md#gains).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
     (turning frames), then on walking frames the curvature rate turns it ``curv·dt`` before the
     step of ``g_trans·|Δp|`` along the new heading. Reset mode: the physical heading turns
-    ``reset_gain·dθ`` and the virtual pose stays frozen (ref §6.2). With ``authors``
-    (``simulation.arithmetic: authors``) the same update in the authors' float32
+    ``reset_gain·dθ`` and the virtual pose stays frozen (docs/model.md#reset-execution). With
+    ``authors`` (``simulation.arithmetic: authors``) the same update in the authors' float32
     (:func:`_motion_f32` with ``authors_double_cos``, docs/model.md#arithmetic).
     """
     for b in range(live.shape[0]):
@@ -279,28 +307,32 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, p
 def finish_frame(
     live, mode, flag, post_dyn, cursor, n_entries, q_pos, q_len, from_path, entry, prev,
     phys, virt, old_phys, old_virt, touch, body, corner_normal, radius_m, segs, seg_obj, obj_kind,
-    ring_xy, ring_off, n_segs, n_rings, n_static_segs, trigger_m, frames, reset_frames, undone,
-    vdist, pdist, stall, colliding, collisions, collision_frames, start, done,
+    ring_xy, ring_off, n_segs, n_rings, n_static_segs, n_solid_segs, n_solid_rings, trigger_m,
+    frames, reset_frames, undone, vdist, pdist, stall, colliding, collisions, collision_frames,
+    start, done,
 ):
-    """After the physics step: undo, consume, trigger, count contact (ref §5.1, §5.2).
+    """After the physics step: undo, consume, trigger, count contact (docs/model.md#contact).
 
     * Undo (poses restored, entry kept, a reset flagged). ``body`` (the default rules): a step at
       whose end the body circle of ``radius_m`` overlaps a wall or a static obstacle (or whose
       centre path crosses one of their edges); moving obstacles never undo a step, since undoing
       it cannot move the user out of their way (docs/model.md#contact). Otherwise the authors'
       check: the centre path crosses an edge or the centre ends at an illegal position (inside a
-      wall or any obstacle, moving ones included).
+      wall or any obstacle, moving ones included: the first ``n_solid_segs`` edges and
+      ``n_solid_rings`` rings). Other users' bodies, which come last, never undo a step.
     * A reset flagged in an earlier frame starts now (``start[b]``): the user has taken one more
       step first, as in the authors' loop. A reset forced by an undo starts in the undo frame
       itself, from the restored pose: the authors' pose update sets the trigger flag and their
-      collision handling, later in the same frame, consumes it (``user::step`` runs
-      ``state.step`` then ``handle_collisions``; ref §5.2 says "next frame", the code does not).
+      collision handling, later in the same frame, consumes it (``user::step`` in pasumi@c942b8e
+      src/user.cpp runs ``state.step`` then ``handle_collisions``; the flag's setter is called
+      ``trigger_reset_on_next_step``, but the reset starts in the same frame).
       (In reset mode, possible only with moving obstacles, the flag still waits for the reset to
       end; the authors would restart the reset.)
     * Otherwise, when the buffer touches physical geometry (pymunk sensor contact) the nearest
       physical object decides: within ``trigger_m`` and the user heading into its nearest edge
       (heading·n < 0, n its facing normal: from the nearest point with ``corner_normal``, else the
-      edge line's), or the object moving, flags a reset for the next frame.
+      edge line's), or the object moving (a moving obstacle or another user), flags a reset for
+      the next frame.
     * Contact: ``colliding[b]`` is whether the body overlaps any physical geometry (moving
       obstacles included) at the end of the frame; ``collision_frames`` counts such frames and
       ``collisions`` the runs of them (contact events).
@@ -325,8 +357,8 @@ def finish_frame(
             # the centre can have crossed an edge only if that edge is within the step's length
             n_cross = n_static_segs if moved and math.hypot(px - ox, py - oy) >= clear_static else 0
         else:
-            bad = not is_legal(px, py, ring_xy[b], ring_off, n_rings)
-            n_cross = n_segs if moved else 0
+            bad = not is_legal(px, py, ring_xy[b], ring_off, n_solid_rings)
+            n_cross = n_solid_segs if moved else 0
         if not bad:
             for i in range(n_cross):
                 if segments_intersect(ox, oy, px, py, segs[b, i, 0], segs[b, i, 1],
@@ -372,7 +404,7 @@ def finish_frame(
                 nx, ny = facing_normal(fx, fy, segs[b, s, 0], segs[b, s, 1], segs[b, s, 2],
                                        segs[b, s, 3], corner_normal)
                 facing = math.cos(phys[b, 2]) * nx + math.sin(phys[b, 2]) * ny < 0.0
-                if facing or obj_kind[obj] == _MOVING:
+                if facing or obj_kind[obj] >= _MOVING:  # a moving obstacle or another user
                     flag[b] = True
         if mode[b] == MODE_RESET:
             reset_frames[b] += 1
@@ -386,16 +418,16 @@ def start_resets(
     dyn_nearest, pause_v, pause_v_frames, pause_p, pause_p_frames, cool_p, stall,
     prev=None, authors_turn_step=0.0,
 ):
-    """Begin the resets of ``slots`` toward ``directions`` (len, 2) (ref §6.2, resets §1.1).
+    """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution).
 
     The virtual world turns 360° at the turn speed (``n_turn_frames`` entries plus the final one
     that the controller redirects), in the same direction as the physical turn, which goes the long
     way round to the target (``c = −sign(a)·(2π − |a|)``) with gain ``|c|/2π``. With
     ``antiparallel_fix`` a target exactly behind the user (signed angle 0 by the authors'
-    convention) is treated as |a| = π instead of leaving the user facing the wall (resets §1.1).
-    Moving obstacles pause (virtual: the frozen window; physical: longer, ref §8.2); a physical
-    one that has just stood still for its longest run walks on first (``cool_p``, see
-    :func:`advance_moving`).
+    convention) is treated as |a| = π instead of leaving the user facing the wall
+    (docs/differences.md#antiparallel). Moving obstacles pause (virtual: the frozen window;
+    physical: longer, docs/model.md#moving-pause); a physical one that has just stood still for its
+    longest run walks on first (``cool_p``, see :func:`advance_moving`).
 
     With ``prev`` (the last consumed entries) and ``authors_turn_step`` (float32 ``angle_per_dt``)
     the turn is computed as the authors' ``resetter::reorient_to_target`` does, in float32
@@ -457,7 +489,7 @@ def start_resets(
         reset_timer[b] = n
         resets[b] += 1
         stall[b] += 1
-        reset_frames[b] += 1  # the start frame already counts as resetting (ref §6.2)
+        reset_frames[b] += 1  # the start frame already counts as resetting (docs/model.md#reset-execution)
         if dyn_nearest[i]:
             post_dyn[b] = post_dyn_frames
         for k in range(pause_v.shape[1]):
