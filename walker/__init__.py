@@ -82,6 +82,8 @@ def simulate(
     antiparallel_fix: bool = True,
     trace: bool = False,
     slots: int = 16,
+    rng: str | None = None,
+    arithmetic: str | None = None,
 ) -> list[TrialResult]:
     """Walk paths of one world with one controller; the results in path order.
 
@@ -109,6 +111,10 @@ def simulate(
         See :class:`SimOptions`.
     slots : int
         Trials simulated in lockstep (results do not depend on it).
+    rng, arithmetic : str, optional
+        Force ``path.rng`` (``"c_rand"``: the authors' C ``rand()`` stream, seeded with ``seed``)
+        and ``simulation.arithmetic`` (``"authors"``: their float32); docs/model.md#c-rand and
+        docs/model.md#arithmetic.
 
     Returns
     -------
@@ -128,7 +134,7 @@ def simulate(
                           reset_params=tuple((reset_params or {}).items()))
     ctrl, pol = spec.build(world)
     options = SimOptions(hull_check=hull_check, antiparallel_fix=antiparallel_fix, trace=trace,
-                         users=users)
+                         users=users, rng=rng, arithmetic=arithmetic)
     sim = BatchSimulation(world, ctrl, pol, seed=seed, n_slots=max(1, min(slots, len(indices))),
                           options=options)
     return sorted(sim.run(indices), key=lambda r: (indices.index(r.path), r.user))
