@@ -177,3 +177,38 @@ def test_authors_arithmetic_keeps_headings_as_they_do(exp1_world):
     h = r.trace[:, 4]
     assert np.array_equal(h, h.astype(np.float32))  # float32 values
     assert h.max() > math.pi and h.min() > -2 * math.pi and h.max() < 2 * math.pi
+
+
+
+def test_freeze_turn_under_the_authors_arithmetic(exp1_world):
+    """The freeze-turn (not the authors' reset) keeps its short turn at the turn speed and its
+    frozen virtual view when the frame loop runs in the authors' float32."""
+    from walker.controllers import make_controller
+    from walker.defaults import AUTHORS_SEED
+    from walker.simulation.frame import TRACE_COLUMNS
+    from walker.simulation.sim import BatchSimulation, SimOptions
+
+    col = {c: i for i, c in enumerate(TRACE_COLUMNS)}
+    starts, turns = {}, {}
+    for arithmetic in ("float64", "authors"):
+        sim = BatchSimulation(exp1_world, make_controller("none"), make_reset_policy("freeze"),
+                              seed=AUTHORS_SEED, n_slots=1,
+                              options=SimOptions(rng="c_rand", arithmetic=arithmetic, trace=True))
+        [r] = sim.run([0])
+        assert r.status == "ok" and r.resets > 0
+        starts[arithmetic] = s = int(np.flatnonzero(r.trace[:, col["reset_started"]])[0])
+        n = int(np.flatnonzero(r.trace[s:, col["mode"]] != 2)[0])
+        turns[arithmetic] = np.diff(np.unwrap(r.trace[s - 1: s + n, col["phys_heading_rad"]])).sum()
+    tr = r.trace  # the authors' arithmetic
+    s = starts["authors"]
+    rows = tr[s: s + 60]
+    resetting = rows[:, col["mode"]] == 2
+    n = int(np.flatnonzero(~resetting)[0])
+    virt = rows[:n + 1, [col["virt_x"], col["virt_y"], col["virt_heading_rad"]]]
+    assert np.ptp(virt, axis=0).max() == 0.0  # the virtual view holds still
+    turn = np.diff(np.unwrap(rows[:n + 1, col["phys_heading_rad"]]))
+    step = exp1_world.user.turn_step_rad
+    assert np.abs(turn[1:n]).max() <= step + 1e-6 and abs(turn[1:n].sum()) <= math.pi + 1e-5
+    assert starts["float64"] == s  # none redirects: the first reset starts on the same frame
+    assert abs(turns["authors"]) > 10 * step  # it turns ...
+    assert turns["authors"] == pytest.approx(turns["float64"], abs=1e-4)  # ... as float64 does

@@ -54,6 +54,8 @@ __all__ = [
     "apply_motion",
     "finish_frame",
     "start_resets",
+    "record_metrics",
+    "METRIC_SLOTS",
     "TRACE_COLUMNS",
 ]
 
@@ -212,13 +214,14 @@ def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_st
 
 
 @njit(cache=True)
-def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt, dt,
-                double_cos):
+def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn, phys, virt,
+                dt, double_cos):
     """The authors' pose update (``user_state::step``, ``src/user_state.cpp`` at 1978288) in
     float32, for one slot.
 
     Their heading is kept as they keep it (``fmod(θ, 2π)`` after a redirected or reset turn,
-    negative values included, unwrapped otherwise); a turning frame with rotation gain exactly 1
+    negative values included, unwrapped otherwise; a freeze-turn's fixed ``reset_turn`` per reset
+    frame is added in float32 too); a turning frame with rotation gain exactly 1
     is their "no redirection" unit, whose turn is not followed by the ``fmod`` (the bundled
     controllers' redirected turns never have gain 1). Gains arrive as float32 values.
 
@@ -248,7 +251,7 @@ def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, phys,
         virt[b, 1] = entry[b, 1]
         virt[b, 2] = fmod_f32(f32(entry[b, 2]), two_pi)
     else:
-        th = fmod_f32(th + dth * f32(reset_gain[b]), two_pi)
+        th = fmod_f32(th + dth * f32(reset_gain[b]) + f32(reset_turn[b]), two_pi)
     if double_cos:
         td = np.float64(th)
         phys[b, 0] = f32(phys[b, 0]) + f32(math.cos(td) * np.float64(dpos))
@@ -260,16 +263,17 @@ def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, phys,
 
 
 @njit(cache=True)
-def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt,
-                 old_phys, old_virt, dt, authors=False, authors_double_cos=True):
+def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn, phys,
+                 virt, old_phys, old_virt, dt, authors=False, authors_double_cos=True):
     """Pose update of every live slot (docs/model.md#gains).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
     (turning frames), then on walking frames the curvature rate turns it ``curv·dt`` before the
     step of ``g_trans·|Δp|`` along the new heading. Reset mode: the physical heading turns
-    ``reset_gain·dθ`` and the virtual pose stays frozen (docs/model.md#reset-execution). With
-    ``authors`` (``simulation.arithmetic: authors``) the same update in the authors' float32
-    (:func:`_motion_f32` with ``authors_double_cos``, docs/model.md#arithmetic).
+    ``reset_gain·dθ + reset_turn`` (the freeze-turn's fixed turn per frame) and the virtual pose
+    stays frozen (docs/model.md#reset-execution). With ``authors`` (``simulation.arithmetic:
+    authors``) the same update in the authors' float32 (:func:`_motion_f32` with
+    ``authors_double_cos``, docs/model.md#arithmetic).
     """
     for b in range(live.shape[0]):
         if not live[b]:
@@ -278,8 +282,8 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, p
             old_phys[b, i] = phys[b, i]
             old_virt[b, i] = virt[b, i]
         if authors:
-            _motion_f32(b, decide[b], delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt,
-                        dt, authors_double_cos)
+            _motion_f32(b, decide[b], delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn,
+                        phys, virt, dt, authors_double_cos)
             continue
         dth = delta[b, 2]
         dpos = math.hypot(delta[b, 0], delta[b, 1])
@@ -296,7 +300,7 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, p
             virt[b, 1] = entry[b, 1]
             virt[b, 2] = wrap_angle(entry[b, 2])
         else:
-            th += reset_gain[b] * dth
+            th += reset_gain[b] * dth + reset_turn[b]
             if dpos != 0.0:
                 phys[b, 0] += dpos * math.cos(th)
                 phys[b, 1] += dpos * math.sin(th)
@@ -309,7 +313,7 @@ def finish_frame(
     phys, virt, old_phys, old_virt, touch, body, corner_normal, radius_m, segs, seg_obj, obj_kind,
     ring_xy, ring_off, n_segs, n_rings, n_static_segs, n_solid_segs, n_solid_rings, trigger_m,
     frames, reset_frames, undone, vdist, pdist, stall, colliding, collisions, collision_frames,
-    start, done,
+    clear_out, start, done,
 ):
     """After the physics step: undo, consume, trigger, count contact (docs/model.md#contact).
 
@@ -335,7 +339,8 @@ def finish_frame(
       the next frame.
     * Contact: ``colliding[b]`` is whether the body overlaps any physical geometry (moving
       obstacles included) at the end of the frame; ``collision_frames`` counts such frames and
-      ``collisions`` the runs of them (contact events).
+      ``collisions`` the runs of them (contact events); ``clear_out[b]`` is the centre's distance
+      to that geometry.
     * ``done[b]`` when the path and the reset queue are exhausted.
     * ``stall[b]`` counts resets since the user last advanced along the path (a watchdog).
     """
@@ -389,6 +394,7 @@ def finish_frame(
             c = min(clear_static, clearance_range(fx, fy, segs[b], n_static_segs, n_segs))
         else:
             c = clearance_range(fx, fy, segs[b], 0, n_segs)
+        clear_out[b] = c
         hit = c < radius_m
         if hit:
             collision_frames[b] += 1
@@ -413,10 +419,10 @@ def finish_frame(
 
 @njit(cache=True)
 def start_resets(
-    slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain, resets,
-    reset_frames, n_turn_frames, turn_step, antiparallel_fix, post_dyn, post_dyn_frames,
-    dyn_nearest, pause_v, pause_v_frames, pause_p, pause_p_frames, cool_p, stall,
-    prev=None, authors_turn_step=0.0,
+    slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain,
+    reset_turn, freeze, resets, reset_frames, n_turn_frames, turn_step, antiparallel_fix,
+    post_dyn, post_dyn_frames, dyn_nearest, pause_v, pause_v_extra, pause_p, pause_p_extra,
+    cool_p, stall, prev=None, authors_turn_step=0.0,
 ):
     """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution).
 
@@ -429,18 +435,35 @@ def start_resets(
     physical: longer, docs/model.md#moving-pause); a physical one that has just stood still for its
     longest run walks on first (``cool_p``, see :func:`advance_moving`).
 
+    With ``freeze`` (the freeze-turn, docs/model.md#freeze) the virtual world holds still instead:
+    the user turns physically the short way to the target at the turn speed (``reset_turn`` per
+    reset frame, in ``ceil(|a|/δ)`` frames), and every queued entry is the frozen virtual pose.
+
     With ``prev`` (the last consumed entries) and ``authors_turn_step`` (float32 ``angle_per_dt``)
     the turn is computed as the authors' ``resetter::reorient_to_target`` does, in float32
     (``simulation.arithmetic: authors``, docs/model.md#arithmetic): the angle to
     ``normalize((p + d) − p)``, the complement and the gain in float32, and the queued headings
-    accumulated from ``fmod(θ_entry, 2π)`` with ``clamp_rotation`` in float32.
+    accumulated from ``fmod(θ_entry, 2π)`` with ``clamp_rotation`` in float32. The freeze-turn,
+    not the authors', stays in float64.
     """
     for i in range(slots.shape[0]):
         b = slots[i]
         dx = directions[i, 0]
         dy = directions[i, 1]
-        n = n_turn_frames
-        if prev is not None:
+        if freeze:
+            hx = math.cos(phys[b, 2])
+            hy = math.sin(phys[b, 2])
+            a = signed_angle(hx, hy, dx, dy)
+            if antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
+                a = math.pi
+            n = max(1, int(math.ceil(abs(a) / turn_step - 1e-12)))
+            reset_gain[b] = 0.0
+            reset_turn[b] = a / n
+            for j in range(n + 1):
+                queue[b, j, 2] = virt[b, 2]
+        elif prev is not None:
+            n = n_turn_frames
+            reset_turn[b] = 0.0
             px = np.float32(phys[b, 0])
             py = np.float32(phys[b, 1])
             tx = np.float32(px + np.float32(dx)) - px  # normalize(target - phys_pos), target = p + d
@@ -464,6 +487,8 @@ def start_resets(
                 h32 = clamp_rotation_f32(h32 + step32, TWO_PI_F32)
                 queue[b, n - k, 2] = h32
         else:
+            n = n_turn_frames
+            reset_turn[b] = 0.0
             hx = math.cos(phys[b, 2])
             hy = math.sin(phys[b, 2])
             a = signed_angle(hx, hy, dx, dy)
@@ -493,7 +518,57 @@ def start_resets(
         if dyn_nearest[i]:
             post_dyn[b] = post_dyn_frames
         for k in range(pause_v.shape[1]):
-            pause_v[b, k] = pause_v_frames
+            pause_v[b, k] = n + pause_v_extra
         for k in range(pause_p.shape[1]):
             if cool_p[b, k] == 0:
-                pause_p[b, k] = pause_p_frames
+                pause_p[b, k] = n + pause_p_extra
+
+
+# columns of the per-slot metric accumulator (record_metrics; walker.simulation.sim reads them)
+M_TRANS_M, M_ROT_RAD, M_CURV_RAD = 0, 1, 2  # injected translation / rotation by gain / curvature
+M_N_WALK, M_SUM_GT, M_MIN_GT, M_MAX_GT = 3, 4, 5, 6
+M_N_TURN, M_SUM_GR, M_MIN_GR, M_MAX_GR = 7, 8, 9, 10
+M_SUM_CURV, M_MIN_CURV, M_MAX_CURV = 11, 12, 13  # |rate|, and the signed extremes (rad/s)
+M_SUM_CLEAR, M_SUM_CENTRE = 14, 15
+METRIC_SLOTS = 16
+
+
+@njit(cache=True)
+def record_metrics(live, decide, accepted, delta, g_rot, g_trans, curv, phys, clear, cx, cy, dt,
+                   acc):
+    """Accumulate each live slot's per-trial metrics after the frame (docs/model.md#metrics).
+
+    On a redirected (normal-mode) frame whose step was accepted: the injected translation
+    ``|g_t − 1|·|Δp|`` and the gain's statistics on walking frames, the rotation from the rotation
+    gain ``|g_r − 1|·|dθ|`` on turning frames, the rotation from curvature ``|rate|·dt`` on
+    walking frames. Every frame: the distance to the nearest physical geometry and to the room's
+    centre (``cx``, ``cy``). Resets are not redirection and are left out.
+    """
+    for b in range(live.shape[0]):
+        if not live[b]:
+            continue
+        acc[b, M_SUM_CLEAR] += clear[b]
+        acc[b, M_SUM_CENTRE] += math.hypot(phys[b, 0] - cx, phys[b, 1] - cy)
+        if not decide[b] or not accepted[b]:
+            continue
+        dth = delta[b, 2]
+        dpos = math.hypot(delta[b, 0], delta[b, 1])
+        if dth != 0.0:
+            g = g_rot[b]
+            acc[b, M_ROT_RAD] += abs(g - 1.0) * abs(dth)
+            acc[b, M_N_TURN] += 1.0
+            acc[b, M_SUM_GR] += g
+            acc[b, M_MIN_GR] = min(acc[b, M_MIN_GR], g)
+            acc[b, M_MAX_GR] = max(acc[b, M_MAX_GR], g)
+        elif dpos != 0.0:
+            g = g_trans[b]
+            k = curv[b]
+            acc[b, M_TRANS_M] += abs(g - 1.0) * dpos
+            acc[b, M_CURV_RAD] += abs(k) * dt
+            acc[b, M_N_WALK] += 1.0
+            acc[b, M_SUM_GT] += g
+            acc[b, M_MIN_GT] = min(acc[b, M_MIN_GT], g)
+            acc[b, M_MAX_GT] = max(acc[b, M_MAX_GT], g)
+            acc[b, M_SUM_CURV] += abs(k)
+            acc[b, M_MIN_CURV] = min(acc[b, M_MIN_CURV], k)
+            acc[b, M_MAX_CURV] = max(acc[b, M_MAX_CURV], k)
