@@ -1,10 +1,12 @@
 """Pinned results: chosen paths of the committed paper runs must come out exactly the same.
 
 ``media/paper/trials.csv`` (``walker paper --paths 100 --seed 0``: the paper's worlds with the
-authors' rules) and ``media/paper-body/trials.csv`` (the same with ``--hull-check``) are the
-figures the README quotes. A change of engine, controller, reset or path model that moves any of
-them fails here, so every change of results is a deliberate one: rerun ``walker paper`` (with and
-without ``--hull-check``), commit the new media, and say why in the commit.
+authors' rules), ``media/paper-body/trials.csv`` (the same with ``--hull-check``) and
+``media/paper-c_rand/trials.csv`` (``walker paper --rng c_rand --paths 100``: the authors' random
+streams, seed 3226288) are the figures the README quotes. A change of engine, controller, reset
+or path model that moves any of them fails here, so every change of results is a deliberate one:
+rerun ``walker paper`` (with and without ``--hull-check``, and with ``--rng c_rand``), commit the
+new media, and say why in the commit.
 """
 
 from __future__ import annotations
@@ -29,11 +31,12 @@ def _pinned(folder: str) -> dict[tuple[str, str, int], dict[str, str]]:
 
 PAPER = _pinned("paper")
 BODY = _pinned("paper-body")
+C_RAND = _pinned("paper-c_rand")
 
 
-def _check(pinned, world: str, controller: str, paths, hull_check: bool) -> None:
-    results = walker.simulate(walker.bundled_world(world), controller, paths=paths, seed=0,
-                              hull_check=hull_check)
+def _check(pinned, world: str, controller: str, paths, hull_check: bool, **kw) -> None:
+    results = walker.simulate(walker.bundled_world(world), controller, paths=paths,
+                              seed=kw.pop("seed", 0), hull_check=hull_check, **kw)
     for r in results:
         row = pinned[(world, controller, r.path)]
         got = r.row()
@@ -54,3 +57,9 @@ def test_the_paper_run_is_reproduced(world, controller):
 def test_the_whole_body_run_is_reproduced(controller):
     _check(BODY, "exp1", controller, (3,), hull_check=True)
     _check(BODY, "exp4", controller, (3,), hull_check=True)
+
+
+@pytest.mark.parametrize("world", ["exp1", "exp2", "exp3"])
+@pytest.mark.parametrize("controller", ["vispoly", "arc", "apf", "s2c"])
+def test_the_c_rand_run_is_reproduced(world, controller):
+    _check(C_RAND, world, controller, (57,), hull_check=False, rng="c_rand", seed=3226288)
