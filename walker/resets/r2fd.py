@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from walker.defaults import R2FD_DIRECTIONS, R2FD_FACING_EPS
-from walker.geometry import facing_normal, nearest_object, ray_cast
+from walker.geometry import facing_normal, nearest_object
 from walker.geometry.float32 import (
     normal_to_point_f32,
     r2fd_directions_f32,
@@ -17,22 +17,24 @@ from walker.geometry.float32 import (
     slot_walls_f32,
     wall_buffers_f32,
 )
+from walker.geometry.visindex import engine_index, engine_nearest_object, engine_ray_cast
 from walker.observation import Observation
 from walker.params import Param
 from walker.resets.base import ResetPolicy
 
 
 @njit(cache=True)
-def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, n_dirs, eps, corner_normal, out):
+def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, puse, pix, vuse, vix, n_dirs, eps,
+          corner_normal, out):
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
         py = phys[b, 1]
-        _, s, _ = nearest_object(px, py, psegs[b], pseg_obj, pn)
+        _, s, _ = engine_nearest_object(px, py, puse, pix, psegs[b], pseg_obj, pn)
         nx, ny = facing_normal(px, py, psegs[b, s, 0], psegs[b, s, 1], psegs[b, s, 2],
                                psegs[b, s, 3], corner_normal)
-        dv = ray_cast(virt[b, 0], virt[b, 1], math.cos(virt[b, 2]), math.sin(virt[b, 2]),
-                      vsegs[b], vn)
+        dv = engine_ray_cast(virt[b, 0], virt[b, 1], math.cos(virt[b, 2]), math.sin(virt[b, 2]),
+                             vuse, vix, vsegs[b], vn)
         best = np.inf
         bx = nx  # no eligible direction cannot happen (half the circle faces away); fall back to n
         by = ny
@@ -42,7 +44,7 @@ def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, n_dirs, eps, corner
             dy = math.sin(a)
             if dx * nx + dy * ny < eps:
                 continue
-            loss = abs(ray_cast(px, py, dx, dy, psegs[b], pn) - dv)
+            loss = abs(engine_ray_cast(px, py, dx, dy, puse, pix, psegs[b], pn) - dv)
             if loss < best:
                 best = loss
                 bx = dx
@@ -133,6 +135,7 @@ class R2FD(ResetPolicy):
         super().bind(world, n_slots)
         choice = self.params["normal"]
         self._corner = (world.rules.corner_normal if choice == "auto" else choice == "corner")
+        self._index = (engine_index(world.physical), engine_index(world.virtual))
         self._f32 = None
         if world.rules.authors_arithmetic:
             self._f32 = (wall_buffers_f32(world.physical), wall_buffers_f32(world.virtual),
@@ -153,6 +156,8 @@ class R2FD(ResetPolicy):
                       p.n_static_segs, pstatic, pbuf, v.segs, v.n_segs, v.n_static_segs, vstatic,
                       vbuf, dirs, _F32(R2FD_FACING_EPS), corner, out)
             return out
+        pi, vi = getattr(self, "_index", None) or (engine_index(p.env), engine_index(v.env))
         _r2fd(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs, v.segs,
-              v.n_segs, R2FD_DIRECTIONS, R2FD_FACING_EPS, corner, out)
+              v.n_segs, pi.use, pi.arrays, vi.use, vi.arrays, R2FD_DIRECTIONS, R2FD_FACING_EPS,
+              corner, out)
         return out
