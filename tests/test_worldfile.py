@@ -471,7 +471,7 @@ CASES = [
      r"0\.5"),
     # -- path
     ("path-model", OK + "path:\n  model: rvo\n", None,
-     r"bad\.yaml:7 path\.model: expected one of 'waypoints', 'orca', 'file', got 'rvo'"),
+     r"bad\.yaml:7 path\.model: expected one of 'waypoints', 'orca', 'file', .*got 'rvo'"),
     ("path-min-gt-max", OK + "path:\n  min_distance_m: 3\n  max_distance_m: 2.5\n", None,
      r"bad\.yaml:7 path\.min_distance_m: expected min_distance_m <= max_distance_m, got "
      r"min_distance_m = 3 > max_distance_m = 2\.5"),

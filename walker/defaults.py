@@ -20,6 +20,8 @@ __all__ = [
     "WAYPOINT_PARAMS",
     "ORCA_PARAMS",
     "FILE_PATH_PARAMS",
+    "OPENRDW_PATH_PARAMS",
+    "REPLAY_PARAMS",
     "PATH_MODEL_PARAMS",
     "SIMULATION_PARAMS",
     "CONTACT_MODES",
@@ -39,6 +41,7 @@ __all__ = [
     "POST_DYNAMIC_RESET_FRAMES",
     "MOVING_OBSTACLE_SIDES",
     "MAX_SAMPLING_TRIES",
+    "MAX_PLACEMENT_TRIES",
     "MAX_RESETS_WITHOUT_PROGRESS",
     "DEFAULT_SEED",
     "MIN_ROTATION_GAIN",
@@ -159,10 +162,97 @@ FILE_PATH_PARAMS: dict[str, Param] = {
     )
 }
 
+# OpenRDW's generators (github.com/yaoling1997/OpenRDW, OpenRDW/Assets/OpenRDW/Scripts/
+# Movement/VirtualPathGenerator.cs: the path seeds; Others/GlobalConfiguration.cs: the 400 m
+# generatedPathLength and the 20 waypoints of the circles; docs/model.md#openrdw-paths)
+def _length(doc: str) -> Param:
+    return Param(name="length_m", default=400.0, kind=float, low=0.0, low_open=True,
+                 high=10_000.0, unit="m",
+                 cite="OpenRDW Others/GlobalConfiguration.cs (generatedPathLength = 400); "
+                      "docs/model.md#openrdw-paths",
+                 doc=doc)
+
+
+def _leg(name: str, default: float, doc: str) -> Param:
+    return Param(name=name, default=default, kind=float, low=0.0, low_open=True, high=1000.0,
+                 unit="m", cite="OpenRDW Movement/VirtualPathGenerator.cs (the path seed's distance "
+                                "distribution); docs/model.md#openrdw-paths",
+                 doc=doc)
+
+
+def _turn(name: str, default: float, doc: str) -> Param:
+    return Param(name=name, default=default, kind=float, low=0.0, high=180.0, unit="deg",
+                 cite="OpenRDW Movement/VirtualPathGenerator.cs (the path seed's angle "
+                      "distribution); docs/model.md#openrdw-paths",
+                 doc=doc)
+
+
+def _chords() -> Param:
+    return Param(name="chords", default=20, kind=int, low=3, high=10_000,
+                 cite="OpenRDW Others/GlobalConfiguration.cs (pathCircleWaypointNum = 20); "
+                      "docs/model.md#openrdw-paths",
+                 doc="chords (straight legs) per circle")
+
+
+OPENRDW_PATH_PARAMS: dict[str, dict[str, Param]] = {
+    "random_turn": {p.name: p for p in (
+        _length("path length; the last leg is shortened to land on it"),
+        _leg("min_leg_m", 2.0, "shortest leg (legs ~ U[min_leg_m, max_leg_m])"),
+        _leg("max_leg_m", 8.0, "longest leg"),
+        _turn("max_turn_deg", 180.0, "turns ~ U[-max_turn_deg, max_turn_deg]"),
+    )},
+    "turn_90": {p.name: p for p in (
+        _length("path length; the last leg is shortened to land on it"),
+        _leg("min_leg_m", 2.0, "shortest leg (legs ~ U[min_leg_m, max_leg_m])"),
+        _leg("max_leg_m", 8.0, "longest leg"),
+        _turn("turn_deg", 90.0, "every turn is turn_deg, left or right with probability 1/2"),
+    )},
+    "straight": {p.name: p for p in (
+        _length("length of the straight line"),
+    )},
+    "sawtooth": {p.name: p for p in (
+        _length("path length; the last leg is shortened to land on it"),
+        _leg("leg_m", 5.0, "length of every leg (OpenRDW's zigLength)"),
+        _turn("turn_deg", 140.0, "turns of turn_deg alternating right, left, right, ... "
+              "(OpenRDW's zagAngle)"),
+    )},
+    "circle": {p.name: p for p in (
+        _length("circumference of the circle (radius length_m / 2π); the chords walk a little "
+                "less (398.4 m of 400 with 20 chords)"),
+        _chords(),
+    )},
+    "figure_eight": {p.name: p for p in (
+        _length("circumference of the two circles together (each of radius length_m / 4π)"),
+        _chords(),
+    )},
+}
+"""Parameter tables of OpenRDW's path generators (``path.model: random_turn`` ...)."""
+
+REPLAY_PARAMS: dict[str, Param] = {
+    p.name: p
+    for p in (
+        Param(name="file", default="", kind=str,
+              cite="docs/model.md#replay (OpenRDW's RealUserPath, Movement/MovementManager.cs)",
+              doc="CSV of x,y,t rows (metres, seconds; relative to the world file): the recorded "
+                  "walk"),
+        Param(name="pause_speed_mps", default=0.1, kind=float, low=0.0, unit="m/s",
+              cite="walker (docs/model.md#replay; OpenRDW follows every sample)",
+              doc="a frame that moves slower than this from the last walked position is a "
+                  "standing entry (the recording's pauses and its jitter while standing)"),
+        Param(name="placement", default="start", kind=str, choices=("start", "recorded"),
+              cite="docs/model.md#replay (start: OpenRDW's alignToInitialForward, "
+                   "Movement/MovementManager.cs GetRealWaypoints)",
+              doc="start: laid from the trial's virtual start pose, its first step along the "
+                  "start heading; recorded: walked where it was recorded"),
+    )
+}
+
 PATH_MODEL_PARAMS: dict[str, dict[str, Param]] = {
     "waypoints": WAYPOINT_PARAMS,
     "orca": ORCA_PARAMS,
     "file": FILE_PATH_PARAMS,
+    **OPENRDW_PATH_PARAMS,
+    "replay": REPLAY_PARAMS,
 }
 
 # --- the rules of the frame loop (world file ``simulation:``) -----------------------------------
@@ -237,6 +327,10 @@ docs/model.md#moving-obstacles)."""
 
 MAX_SAMPLING_TRIES = 100_000
 """Rejection samplers (start poses, waypoints, goals) give up with an error after this many draws."""
+
+MAX_PLACEMENT_TRIES = 10_000
+"""OpenRDW's paths and the replay: virtual start poses tried before a path that does not fit in
+the virtual room is an error (docs/model.md#openrdw-paths)."""
 
 MAX_RESETS_WITHOUT_PROGRESS = 100
 """Watchdog: a trial whose user resets this many times in a row without consuming a path entry

@@ -28,6 +28,7 @@ from walker.types import PathSpec, UserSpec, frozen_array
 __all__ = [
     "GeometryReader",
     "read_xy_csv",
+    "read_xyt_csv",
     "sample_polyline",
     "COORDINATE_LIMIT_M",
     "MAX_CSV_BYTES",
@@ -116,6 +117,82 @@ def read_xy_csv(path: str | os.PathLike) -> np.ndarray:
             raise WorldError(m[2], path=path, line=int(m[1])) from None
         raise WorldError(str(e), path=path) from None
     return frozen_array(pts)
+
+
+def _read_xyt(p: Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Rows of a CSV of ``x,y,t`` (a recorded walk), their times and 1-based line numbers.
+
+    The format of ``path.model: replay`` files (docs/world-format.md#path): one ``x,y,t`` row per
+    sample (metres, seconds), an optional header row, blank lines and ``#`` lines skipped; at least
+    two rows, times strictly increasing. ``ValueError(reason)`` (starting ``row N:`` where a row is
+    to blame) if anything is wrong.
+    """
+    try:
+        st = p.stat()
+        size = st.st_size if stat.S_ISREG(st.st_mode) else -1
+        data = p.read_bytes() if 0 <= size <= MAX_CSV_BYTES else b""
+    except (OSError, ValueError) as e:
+        raise ValueError(f"({p}) cannot be read: {getattr(e, 'strerror', None) or e}") from None
+    if size < 0:
+        raise ValueError(f"({p}) is not a regular file")
+    if size > MAX_CSV_BYTES:
+        raise ValueError(f"is {size} bytes; expected at most {MAX_CSV_BYTES}")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        row = data.count(b"\n", 0, e.start) + 1
+        raise ValueError(f"row {row}: not UTF-8 text") from None
+    lines = [(row, raw.strip()) for row, raw in enumerate(text.splitlines(), 1)]
+    lines = [(row, t) for row, t in lines if t and not t.startswith("#")]
+
+    def parse(t: str) -> list[float] | None:
+        parts = t.split(",")
+        try:
+            v = [float(x) for x in parts]
+        except ValueError:
+            return None
+        if len(v) != 3 or not all(math.isfinite(x) for x in v):
+            return None
+        return v if abs(v[0]) <= COORDINATE_LIMIT_M and abs(v[1]) <= COORDINATE_LIMIT_M else None
+
+    if lines and parse(lines[0][1]) is None:
+        lines = lines[1:]  # a header row
+    if len(lines) > MAX_TRAJECTORY_FRAMES:
+        raise ValueError(f"has {len(lines)} rows; expected at most {MAX_TRAJECTORY_FRAMES}")
+    rows = []
+    for row, t in lines:
+        v = parse(t)
+        if v is None:
+            raise ValueError(f"row {row}: expected 'x,y,t' (three finite numbers, positions "
+                             f"within ±{COORDINATE_LIMIT_M:g} m, time in s), got {t[:80]!r}")
+        rows.append(v)
+    if len(rows) < 2:
+        raise ValueError(f"has {len(rows)} 'x,y,t' row{'' if len(rows) == 1 else 's'}; expected "
+                         "at least two (a walk from the first sample to the last)")
+    a = np.array(rows)
+    dt = np.diff(a[:, 2])
+    if (dt <= 0).any():
+        i = int(np.argmax(dt <= 0)) + 1
+        raise ValueError(f"row {lines[i][0]}: time {a[i, 2]:g} s does not increase (the row "
+                         f"before has {a[i - 1, 2]:g} s); expected strictly increasing times")
+    return a[:, :2].copy(), a[:, 2].copy(), [row for row, _ in lines]
+
+
+def read_xyt_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """Read a recorded walk, a CSV of ``x,y,t`` rows: read-only positions (N, 2) and times (N,).
+
+    The format of ``path.model: replay`` files (docs/world-format.md#path). Raises
+    :class:`~walker.errors.WorldError` naming the file (and the row) if it is unreadable or
+    malformed.
+    """
+    try:
+        xy, t, _ = _read_xyt(Path(os.path.abspath(path)))
+    except ValueError as e:
+        m = re.match(r"row (\d+): (.*)", str(e))
+        if m:
+            raise WorldError(m[2], path=path, line=int(m[1])) from None
+        raise WorldError(str(e), path=path) from None
+    return frozen_array(xy), frozen_array(t, shape_tail=())
 
 
 def _pt(x: float, y: float) -> str:

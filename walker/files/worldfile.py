@@ -34,6 +34,7 @@ from shapely.geometry import Polygon
 
 from walker.defaults import (
     MOVING_OBSTACLE_SIDES,
+    OPENRDW_PATH_PARAMS,
     PATH_MODEL_PARAMS,
     SIMULATION_PARAMS,
     USER_PARAMS,
@@ -43,6 +44,7 @@ from walker.files.worldcheck import MAX_CSV_BYTES as MAX_CSV_BYTES  # re-exporte
 from walker.files.worldcheck import (
     MAX_TRAJECTORY_FRAMES,
     GeometryReader,
+    _read_xyt,
     read_xy_csv,
     sample_polyline,
 )
@@ -166,11 +168,15 @@ class WorldReader(GeometryReader):
                 envs[key] = self.environment(knode, vnode, key, user, path.model)
             except shapely.errors.ShapelyError as e:  # pragma: no cover - GEOS robustness
                 self.fail(knode, key, f"geometry error: {e}")
-        if file_pts is not None:
+        pnode = top.get("path", (None, None))[1]
+        if file_pts is not None and file_pts[0] == "replay":
+            self.check_replay(top["virtual"][0], pnode, envs["virtual"][1], user, path, *file_pts[1:])
+        elif file_pts is not None:
             self.check_path_file(envs["virtual"][1], *file_pts)
         if path.model == "waypoints":
-            self.check_leg_room(top["virtual"][0], top.get("path", (None, None))[1],
-                                envs["virtual"][1], user, path)
+            self.check_leg_room(top["virtual"][0], pnode, envs["virtual"][1], user, path)
+        if path.model in OPENRDW_PATH_PARAMS:
+            self.check_openrdw_room(top["virtual"][0], pnode, envs["virtual"][1], user, path)
         controllers = MappingProxyType({})
         if "controllers" in top:
             controllers = self.controllers(top["controllers"][1])
@@ -183,6 +189,74 @@ class WorldReader(GeometryReader):
             controllers=controllers, resets=resets, rules=rules, name=name, source=source,
             description=description,
         )
+
+    # --- OpenRDW's paths in a bounded virtual room (docs/model.md#openrdw-paths) ---------------
+    def _room_across(self, free, user: UserSpec) -> float:
+        """Upper bound on the width of the virtual regions where the user fits."""
+        room = free.buffer(-user.trigger_distance_m)
+        return max(2.0 * shapely.minimum_bounding_radius(g) for g in getattr(room, "geoms", [room]))
+
+    def _refuse_size(self, vnode, pnode, what: str, across: float, widest: float,
+                     user: UserSpec) -> None:
+        node, key = vnode, "virtual"
+        if pnode is not None and "length_m" in pnode.keys:
+            node, key = pnode.keys["length_m"][1], "path.length_m"
+        self.fail(node, key, f"the {what} is {across:.3g} m across and cannot fit: the virtual "
+                  f"regions where the user fits (at least {user.trigger_distance_m:.2f} m from "
+                  f"every wall and obstacle) are at most {widest:.3g} m across; OpenRDW's paths "
+                  "assume an open virtual space: expected a larger virtual room (e.g. "
+                  "worlds/environments/openrdw-open.yaml) or a shorter path")
+
+    def check_openrdw_room(self, vnode: Node, pnode: Node | None, free, user: UserSpec,
+                           path: PathSpec) -> None:
+        """Refuse a virtual room in which the path's shape fits nowhere (a necessary test: each
+        trial still checks the laid path, docs/model.md#openrdw-paths)."""
+        from walker.paths.openrdw import SHAPES, fixed_shape, shape_waypoints
+        from walker.types import Pose
+
+        p = path.params
+        if fixed_shape(path.model):
+            legs, turns = SHAPES[path.model](p, None)
+            pts = shape_waypoints(legs, turns, Pose(x_m=0.0, y_m=0.0, heading_rad=0.0))
+            across = 2.0 * shapely.minimum_bounding_radius(shapely.multipoints(pts))
+            what = f"{path.model.replace('_', ' ')} path ({legs.sum():.0f} m)"
+        else:  # random shapes: at least the shortest leg
+            across = min(p["min_leg_m"], p["length_m"])
+            what = f"shortest leg of the {path.model.replace('_', ' ')} path"
+        widest = self._room_across(free, user)
+        if across > widest + 1e-9:
+            self._refuse_size(vnode, pnode, what, across, widest, user)
+
+    def check_replay(self, vnode: Node, pnode: Node | None, free, user: UserSpec, path: PathSpec,
+                     fnode: Node, xy, t, rows) -> None:
+        """The recorded walk: its frames within bounds, it moves, and it fits the virtual room."""
+        from walker.paths.openrdw import replay_entries
+
+        rel = show(fnode.text)
+        frames = (t[-1] - t[0]) / user.timestep_s
+        if frames > MAX_TRAJECTORY_FRAMES:
+            self.fail(fnode, "path.file", f"recorded walk {rel} lasts {t[-1] - t[0]:g} s: "
+                      f"{frames:.0f} frames of {user.timestep_s:g} s; expected at most "
+                      f"{MAX_TRAJECTORY_FRAMES}")
+        try:
+            entries = replay_entries(xy, t, timestep_s=user.timestep_s,
+                                     pause_speed_mps=path.params["pause_speed_mps"])
+        except ValueError:
+            self.fail(fnode, "path.file", f"recorded walk {rel} never moves faster than "
+                      f"pause_speed_mps = {path.params['pause_speed_mps']:g} m/s; expected a walk")
+        if path.params["placement"] == "recorded":
+            inside = shapely.contains_xy(free, xy[:, 0], xy[:, 1])
+            if not inside.all():
+                i = int(np.argmin(inside))
+                self.fail(fnode, "path.file", f"recorded walk {rel} row {rows[i]}: point "
+                          f"({xy[i, 0]:.6g}, {xy[i, 1]:.6g}) is not in the virtual free space "
+                          "(expected inside virtual.boundary and outside every static obstacle; "
+                          "or placement: start)")
+            return
+        across = 2.0 * shapely.minimum_bounding_radius(shapely.multipoints(entries[:, :2]))
+        widest = self._room_across(free, user)
+        if across > widest + 1e-9:
+            self._refuse_size(vnode, pnode, "recorded walk", across, widest, user)
 
     def simulation(self, node: Node | None) -> SimulationRules:
         """The ``simulation:`` rules; the whole-body check needs the corner normal and the escape
@@ -255,12 +329,31 @@ class WorldReader(GeometryReader):
         for k, (_, vnode) in m.items():
             if k != "model":
                 params[k] = self.param(table[k], vnode, f"path.{k}")
-        if "min_distance_m" in params and params["min_distance_m"] > params["max_distance_m"]:
-            k = "min_distance_m" if "min_distance_m" in m else "max_distance_m"
-            self.fail(m[k][1], f"path.{k}", f"expected min_distance_m <= max_distance_m, got "
-                      f"min_distance_m = {params['min_distance_m']:g} > max_distance_m = "
-                      f"{params['max_distance_m']:g}")
+        for lo, hi in (("min_distance_m", "max_distance_m"), ("min_leg_m", "max_leg_m")):
+            if lo in params and params[lo] > params[hi]:
+                k = lo if lo in m else hi
+                self.fail(m[k][1], f"path.{k}", f"expected {lo} <= {hi}, got {lo} = "
+                          f"{params[lo]:g} > {hi} = {params[hi]:g}")
         file_pts = None
+        if model == "replay":
+            if "file" not in m:
+                self.fail(node, "path", "missing required key 'file' (path model 'replay' reads "
+                          "a recorded walk, x,y,t rows, from a CSV file)")
+            fnode = m["file"][1]
+            rel = self.string(fnode, "path.file", "a file name")
+            resolved = Path(rel)
+            if not resolved.is_absolute():
+                if self.base_dir is None:
+                    self.fail(fnode, "path.file", f"relative path {show(rel)} needs a base "
+                              "directory; use load_world(path) or loads_world(..., base_dir=...)")
+                resolved = self.base_dir / resolved
+            resolved = Path(os.path.abspath(resolved))
+            try:
+                xy, t, rows = _read_xyt(resolved)
+            except ValueError as e:
+                self.fail(fnode, "path.file", f"recorded walk {show(rel)} {e}")
+            params["file"] = str(resolved)
+            file_pts = ("replay", fnode, xy, t, rows)
         if model == "file":
             if "file" not in m:
                 self.fail(node, "path", "missing required key 'file' (path model 'file' reads "

@@ -29,6 +29,7 @@ from walker.paths.base import (
     sample_waypoint,
     trial_streams,
 )
+from walker.paths.openrdw import OPENRDW_PATH_MODELS
 from walker.paths.waypoints import file_path, waypoint_path
 from walker.types import Pose
 from walker.world import World
@@ -72,6 +73,9 @@ PATH_MODELS: dict[str, Callable[[World, TrialStreams, int], TrialPath]] = {
     "orca": _orca_model,
 }
 """Path models by name: ``generate(world, streams, path_index) -> TrialPath``."""
+
+# OpenRDW's generators and the replay of a recorded walk (walker.paths.openrdw)
+PATH_MODELS.update(OPENRDW_PATH_MODELS)
 
 
 def generate_trial(world: World, seed: int, path_index: int) -> TrialPath:
