@@ -271,7 +271,8 @@ def _validation_targets(items: Sequence[str]) -> list[Path]:
 
 
 def _validate_one(path: Path) -> None:
-    """Check a world file, or a study file (a mapping with 'worlds' and 'controllers')."""
+    """Check a world file, a study file (a mapping with 'worlds' and 'controllers') or an
+    environment file (a mapping with 'environment')."""
     from walker.files.studyfile import is_study_file, load_study
     from walker.files.worldfile import load_world
 
@@ -279,6 +280,11 @@ def _validate_one(path: Path) -> None:
         sf = load_study(path)
         for w in sf.study.worlds:
             check_world_settings(load_world(w))
+        return
+    from walker.files.worldfile import is_environment_file, load_environment
+
+    if is_environment_file(path):  # docs/world-format.md#environment-files
+        load_environment(path)
         return
     check_world_settings(load_world(path))
 

@@ -20,10 +20,12 @@ are in :mod:`walker.files.yamlfile`.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import stat
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
@@ -53,6 +55,7 @@ from walker.files.yamlfile import (
     MAX_FILE_BYTES,
     MAX_NODES,
     Node,
+    Reader,
     decode,
     describe,
     parse_tree,
@@ -78,6 +81,10 @@ __all__ = [
     "loads_world",
     "bundled_world",
     "bundled_worlds",
+    "load_environment",
+    "is_environment_file",
+    "included_files",
+    "read_environment_tree",
     "read_xy_csv",
     "SCHEMA_VERSION",
     "MAX_FILE_BYTES",
@@ -127,11 +134,136 @@ _PATH_MODEL = Param(name="model", default="waypoints", kind=str, choices=tuple(P
 _TOP_KEYS = ("schema", "name", "description", "physical", "virtual", "user", "path",
              "simulation", "controllers", "resets")
 _ENV_KEYS = ("boundary", "obstacles", "moving_obstacles", "center")
+_ENV_FILE_KEYS = ("schema", "name", "description", "environment")
+MAX_INCLUDE_DEPTH = 8
+_CHECK = "<check of "  # the source name of load_environment's one-environment world
+"""Most environment files one ``include`` may chain through (a file that includes a file ...)."""
+
+
+@dataclass(frozen=True, slots=True)
+class _Included:
+    """Where a node of an included environment file was written."""
+
+    src: str  # the environment file
+    base_dir: Path  # its folder (relative trajectory files resolve against it)
+    via: str  # "FILE:LINE KEY.include" of the include that brought it in
+    role: str  # "physical" or "virtual": the key path prefix it stands for in the world
 
 
 # --- the schema ----------------------------------------------------------------------------------
 class WorldReader(GeometryReader):
     """The world-file schema: one method per section, each returning a typed spec."""
+
+    def __init__(self, src: str | None, base_dir: Path | None) -> None:
+        super().__init__(src, base_dir)
+        self._included: dict[int, _Included] = {}  # id(node) -> where it was written
+        self._trees: list[Node] = []  # the included trees (their ids must stay unique)
+        self.includes: list[Path] = []
+        """The environment files this world includes, in the order they were read."""
+
+    # --- environment files (docs/world-format.md#environment-files) -----------------------------
+    def fail(self, node: Node | None, key: str | None, reason: str):
+        inc = None if node is None else self._included.get(id(node))
+        if inc is None:
+            return super().fail(node, key, reason)
+        if key and (key == inc.role or key.startswith((inc.role + ".", inc.role + "["))):
+            key = "environment" + key[len(inc.role):]
+        raise WorldError(reason if len(reason) > 400 or not inc.via
+                         else f"{reason} (included by {inc.via})",
+                         path=inc.src, line=node.line, key=key) from None
+
+    def origin(self, node: Node, key: str) -> str:
+        inc = self._included.get(id(node))
+        return super().origin(node, key) if inc is None else f"{inc.src}:{node.line} {key}"
+
+    def path_file(self, node: Node, key: str, what: str):
+        inc = self._included.get(id(node))
+        if inc is None:
+            return super().path_file(node, key, what)
+        saved, self.base_dir = self.base_dir, inc.base_dir  # relative to the included file
+        try:
+            return super().path_file(node, key, what)
+        finally:
+            self.base_dir = saved
+
+    def _where(self, node: Node, key: str) -> tuple[str, Path | None, str]:
+        """(file, folder, key path as written there) of a node."""
+        inc = self._included.get(id(node))
+        if inc is None:
+            return self.src or "<world>", self.base_dir, key
+        written = "environment" + key[len(inc.role):] if key.startswith(inc.role) else key
+        return inc.src, inc.base_dir, written
+
+    def resolve_include(self, node: Node, key: str, chain: tuple[Path, ...] = ()) -> Node:
+        """The environment mapping at ``node`` with its ``include:`` replaced by the included
+        file's ``environment`` mapping; keys written beside ``include`` replace the included ones.
+        """
+        if node.kind != "map" or "include" not in node.keys:
+            return node
+        m = self.mapping(node, key, (*_ENV_KEYS, "include"))
+        inode = m["include"][1]
+        ikey = f"{key}.include"
+        src, base, written = self._where(inode, ikey)
+        rel = self.string(inode, ikey, "an environment file name")
+        p = Path(rel)
+        if not p.is_absolute():
+            if base is None:
+                self.fail(inode, ikey, f"relative path {show(rel)} needs a base directory; use "
+                          "load_world(path) or loads_world(..., base_dir=...)")
+            p = base / p
+        p = Path(os.path.abspath(p))
+        here = Path(os.path.abspath(src)) if src != "<world>" else None
+        chain = chain or ((here,) if here is not None else ())
+        if p in chain:
+            names = " -> ".join(q.name for q in (*chain[chain.index(p):], p))
+            self.fail(inode, ikey, f"environment file {show(rel)} includes itself ({names}); "
+                      "expected files that do not include each other in a cycle")
+        if len(chain) > MAX_INCLUDE_DEPTH:
+            self.fail(inode, ikey, f"includes are nested more than {MAX_INCLUDE_DEPTH} files deep")
+        try:
+            st = p.stat()
+            kind = stat.S_ISREG(st.st_mode)
+            data = p.read_bytes() if kind and st.st_size <= MAX_FILE_BYTES else b""
+        except (OSError, ValueError) as e:
+            reason = getattr(e, "strerror", None) or str(e)
+            self.fail(inode, ikey, f"cannot read environment file {show(rel)} ({p}): {reason}")
+        if not kind:
+            self.fail(inode, ikey, f"environment file {show(rel)} ({p}) is not a regular file")
+        if st.st_size > MAX_FILE_BYTES:
+            self.fail(inode, ikey, f"environment file {show(rel)} is {st.st_size} bytes; "
+                      f"expected at most {MAX_FILE_BYTES}")
+        self.includes.append(p)
+        via = "" if src.startswith(_CHECK) else f"{src}:{inode.line} {written}"
+        shown = os.path.relpath(p)
+        shown = str(p) if shown.startswith("..") else shown
+        try:
+            env = read_environment_tree(data, shown)
+        except WorldError as e:
+            if not via:
+                raise
+            raise WorldError(f"{e.reason} (included by {via})", path=e.path, line=e.line,
+                             key=e.key) from None
+        role = key.split(".", 1)[0].split("[", 1)[0]
+        role = next((r.role for r in (self._included.get(id(node)),) if r is not None), role)
+        info = _Included(src=shown, base_dir=p.parent, via=via, role=role)
+        self._trees.append(env)
+        stack = [env]
+        while stack:
+            n = stack.pop()
+            self._included[id(n)] = info
+            if n.items:
+                stack += n.items
+            if n.keys:
+                for kn, vn in n.keys.values():
+                    self._included[id(kn)] = info
+                    stack.append(vn)
+        env = self.resolve_include(env, role, (*chain, p))
+        merged = Node("map", env.line, keys=dict(env.keys))
+        self._included[id(merged)] = info
+        for k, pair in m.items():
+            if k != "include":
+                merged.keys[k] = pair
+        return merged
 
     def world(self, root: Node | None, default_name: str, source: Path | None) -> World:
         if root is None:
@@ -164,6 +296,7 @@ class WorldReader(GeometryReader):
         envs = {}
         for key in ("physical", "virtual"):
             knode, vnode = top[key]
+            vnode = self.resolve_include(vnode, key)
             try:
                 envs[key] = self.environment(knode, vnode, key, user, path.model)
             except shapely.errors.ShapelyError as e:  # pragma: no cover - GEOS robustness
@@ -538,6 +671,94 @@ class WorldReader(GeometryReader):
                                           reset=reset, origin=MappingProxyType(origin))
         return MappingProxyType(out)
 
+
+
+# --- environment files ---------------------------------------------------------------------------
+def read_environment_tree(data: bytes, src: str) -> Node:
+    """The ``environment`` mapping of an environment file's bytes, its top level checked.
+
+    An environment file is YAML with ``schema: 1``, an optional ``name`` and ``description``, and
+    ``environment:``, a mapping with the keys of a world's ``physical`` or ``virtual``
+    (docs/world-format.md#environment-files). The mapping's own keys are checked where it is
+    used, as those of the world's environment.
+    """
+    root = parse_tree(decode(data, src), src)
+    r = Reader(src, None)
+    if root is None:
+        r.fail(None, None, "the file is empty; expected an environment file ('schema: 1' and "
+               "'environment')")
+    if root.kind != "map":
+        r.fail(root, None, "expected a mapping at the top level (schema, environment, ...), got "
+               f"{describe(root)}")
+    top = r.mapping(root, "", _ENV_FILE_KEYS)
+    if "schema" not in top:
+        r.fail(root, None, f"missing required key 'schema' (expected 'schema: {SCHEMA_VERSION}')")
+    snode = top["schema"][1]
+    v = r.scalar(snode, "schema") if snode.kind == "scalar" else None
+    if v != SCHEMA_VERSION or isinstance(v, bool):
+        got = describe(snode) if v is None or isinstance(v, bool) else show(v)
+        r.fail(snode, "schema", f"unsupported schema version {got}; expected {SCHEMA_VERSION} "
+               "(the only version this walker reads)")
+    r.mapping(root, "", _ENV_FILE_KEYS, required=("environment",))
+    for k in ("name", "description"):
+        if k in top:
+            r.string(top[k][1], k, empty=k == "description")
+    env = top["environment"][1]
+    if env.kind != "map":
+        r.fail(env, "environment", f"expected a mapping (boundary, obstacles, moving_obstacles, "
+               f"center, include), got {describe(env)}")
+    return env
+
+
+def load_environment(source: str | os.PathLike):
+    """Load and check an environment file as the physical environment of a world.
+
+    Returns a :class:`walker.world.Environment`; raises :class:`~walker.errors.WorldError` (naming
+    the environment file, the line and the key) for anything wrong with it. The virtual side of the
+    check is a 10 × 10 m empty room, so the environment must fit the default user.
+    """
+    p = Path(os.path.abspath(source))
+    text = (f"schema: 1\nphysical: {{include: {json.dumps(str(p))}}}\n"
+            "virtual: {boundary: [[0, 0], [10, 0], [10, 10], [0, 10]]}\n")
+    return loads_world(text, source=f"{_CHECK}{p.name}>", base_dir=p.parent).physical
+
+
+def is_environment_file(path: str | os.PathLike) -> bool:
+    """Is ``path`` an environment file (a YAML mapping with an ``environment`` key, no ``physical``)?"""
+    try:
+        p = Path(path)
+        if not p.is_file() or p.stat().st_size > MAX_FILE_BYTES:
+            return False
+        root = parse_tree(decode(p.read_bytes(), str(p)), str(p))
+    except (OSError, ValueError):
+        return False
+    return root is not None and root.kind == "map" and "environment" in root.keys \
+        and "physical" not in root.keys
+
+
+def included_files(path: str | os.PathLike) -> list[Path]:
+    """The environment files a world file includes, directly or through other environment
+    files, in reading order (for a study's manifest). Files that cannot be read or parsed end the
+    search quietly: loading the world reports them."""
+    found: list[Path] = []
+
+    def visit(p: Path, keys: tuple[str, ...], depth: int) -> None:
+        try:
+            root = parse_tree(decode(p.read_bytes(), str(p)), str(p))
+        except (OSError, ValueError):
+            return
+        for k in keys:
+            node = root.keys.get(k) if root is not None and root.kind == "map" else None
+            inc = node[1].keys.get("include") if node and node[1].kind == "map" else None
+            if inc is None or inc[1].kind != "scalar" or depth > MAX_INCLUDE_DEPTH:
+                continue
+            q = Path(os.path.abspath(p.parent / inc[1].text))
+            if q not in found:
+                found.append(q)
+                visit(q, ("environment",), depth + 1)
+
+    visit(Path(os.path.abspath(path)), ("physical", "virtual"), 0)
+    return found
 
 
 # --- public API ----------------------------------------------------------------------------------

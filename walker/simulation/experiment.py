@@ -100,7 +100,7 @@ class Study:
         """Identity of the study, stored in the output folder to refuse mixing studies."""
         return {
             # by name and content, not by absolute path: a moved output folder still resumes
-            "worlds": [{"file": Path(w).name, "sha256": _sha256(w)} for w in self.worlds],
+            "worlds": [_world_identity(w) for w in self.worlds],
             "controllers": [c.label for c in self.controllers],
             "seed": self.seed,
             "antiparallel_fix": self.options.antiparallel_fix,
@@ -111,6 +111,18 @@ class Study:
 
 def _sha256(path: str) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _world_identity(path: str) -> dict:
+    """A world file by name and content, with the environment files it includes (a changed
+    room changes the study; docs/world-format.md#environment-files)."""
+    from walker.files.worldfile import included_files
+
+    out: dict = {"file": Path(path).name, "sha256": _sha256(path)}
+    inc = [q for q in included_files(path) if q.is_file()]
+    if inc:
+        out["includes"] = [{"file": q.name, "sha256": _sha256(str(q))} for q in inc]
+    return out
 
 
 # --- work units --------------------------------------------------------------------------------
