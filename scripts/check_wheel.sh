@@ -15,6 +15,7 @@ PATH="$work/venv/bin:$PATH"
 walker --version
 walker list --brief
 walker validate "$("$work/venv/bin/python" -c 'import walker; print(walker.bundled_world("exp1"))')"
+walker validate "$("$work/venv/bin/python" -c 'import walker; print(walker.bundled_world("rooms/openrdw-L-1"))')"
 walker paper --paths 2 --workers 2 --out runs/paper
 test -s runs/paper/paper.md
 echo "check_wheel: the installed wheel works from an empty folder"

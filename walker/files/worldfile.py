@@ -844,12 +844,17 @@ def load_world(source: str | os.PathLike | Mapping, *,
 
 
 def bundled_worlds() -> dict[str, Path]:
-    """The world files that ship with walker (package data of ``walker.worlds``), by name."""
+    """The world files that ship with walker (package data of ``walker.worlds``), by name:
+    ``exp1`` …, and OpenRDW's rooms as ``rooms/openrdw-L-1`` … (docs/model.md#openrdw-rooms)."""
     from importlib.resources import files
 
     folder = files("walker.worlds")
-    return {p.name.removesuffix(".yaml"): Path(str(p)) for p in sorted(
-        folder.iterdir(), key=lambda q: q.name) if p.name.endswith(".yaml")}
+    out = {}
+    for prefix, sub in (("", folder), ("rooms/", folder / "rooms")):
+        if sub.is_dir():
+            out |= {prefix + p.name.removesuffix(".yaml"): Path(str(p)) for p in sorted(
+                sub.iterdir(), key=lambda q: q.name) if p.name.endswith(".yaml")}
+    return out
 
 
 def bundled_world(name: str) -> Path:

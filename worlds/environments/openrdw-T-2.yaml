@@ -1,0 +1,12 @@
+# OpenRDW's T tracking space (a T: a 25 × 10 m bar and a 10 × 15 m stem, 400 m²) with obstacle type 2 (3 obstacles).
+# Source: OpenRDW Others/TrackingSpaceGenerator.cs (github.com/yaoling1997/OpenRDW), GenerateT_ShapeTrackingSpace(obstacleType = 2);
+# written by scripts/openrdw_rooms.py (docs/model.md#openrdw-rooms).
+schema: 1
+name: openrdw-T-2
+description: "OpenRDW's T tracking space (a T: a 25 × 10 m bar and a 10 × 15 m stem, 400 m²) with obstacle type 2 (3 obstacles)"
+environment:
+  boundary: [[12.5, 5], [-12.5, 5], [-12.5, -5], [-5, -5], [-5, -20], [5, -20], [5, -5], [12.5, -5]]
+  obstacles:
+    - [[1, -15], [-1, -15], [-1, -17], [1, -17]]
+    - [[-7.5, 1], [-9.5, 1], [-9.5, -1], [-7.5, -1]]
+    - [[9.5, 1], [7.5, 1], [7.5, -1], [9.5, -1]]

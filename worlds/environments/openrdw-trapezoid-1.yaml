@@ -1,0 +1,10 @@
+# OpenRDW's trapezoid tracking space (a trapezoid 23.09 m wide with parallel sides of 23.09 and 11.55 m, 400 m²) with obstacle type 1 (1 obstacle).
+# Source: OpenRDW Others/TrackingSpaceGenerator.cs (github.com/yaoling1997/OpenRDW), GenerateTrapezoidTrackingSpace(obstacleType = 1);
+# written by scripts/openrdw_rooms.py (docs/model.md#openrdw-rooms).
+schema: 1
+name: openrdw-trapezoid-1
+description: "OpenRDW's trapezoid tracking space (a trapezoid 23.09 m wide with parallel sides of 23.09 and 11.55 m, 400 m²) with obstacle type 1 (1 obstacle)"
+environment:
+  boundary: [[-11.547005, 8.660254], [-11.547005, -14.433757], [11.547005, -2.886751], [11.547005, 8.660254]]
+  obstacles:
+    - [[-11.547005, 1], [-11.547005, -2], [-1.547005, -2], [-1.547005, 1]]

@@ -1,0 +1,8 @@
+# OpenRDW's triangle tracking space (an equilateral triangle of side 30.39 m, 400 m²) with obstacle type 0 (0 obstacles).
+# Physical: the environment file openrdw-triangle-0.yaml; virtual: openrdw-open.yaml (docs/model.md#openrdw-rooms).
+schema: 1
+name: openrdw-triangle-0
+description: "OpenRDW's triangle tracking space (an equilateral triangle of side 30.39 m, 400 m²) with obstacle type 0 (0 obstacles) / OpenRDW's open virtual space"
+physical: {include: ../environments/openrdw-triangle-0.yaml}
+virtual: {include: ../environments/openrdw-open.yaml}
+path: {model: random_turn}   # or turn_90, straight, sawtooth, circle, figure_eight, replay
