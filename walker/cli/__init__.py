@@ -132,6 +132,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paths of the timed 'walker paper' run; 0 skips it (default: "
                         "%(default)s; the paper uses 100)")
 
+    p = sub.add_parser("import", help="an environment file from the authors' or OpenRDW's "
+                       "text format", description="Write a schema-1 environment file "
+                       "(docs/world-format.md#environment-files) from the authors' C++ "
+                       "environment files (pasumi BOUNDARY.txt [OBSTACLES.txt]) or OpenRDW's "
+                       "tracking-space file (openrdw SPACE.txt); a world includes it with "
+                       "'physical: {include: FILE}'.")
+    p._sub = "import"
+    p.add_argument("format", choices=("pasumi", "openrdw"),
+                   help="pasumi: a boundary file and an optional obstacle file ('//' ends an "
+                        "obstacle); openrdw: one file, the boundary block then one "
+                        "blank-line-separated block per obstacle")
+    p.add_argument("files", nargs="+", metavar="FILE", help="the input file(s)")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="the environment file to write (default: standard output)")
+    p.add_argument("--name", default=None, help="its name (default: the output file's stem, or "
+                   "the first input's)")
+
     pictures.add_parsers(sub)
     return parser
 
@@ -302,6 +319,30 @@ def _cmd_validate(args) -> int:
     return status
 
 
+def _cmd_import(args) -> int:
+    from walker.files.atomic import atomic_write
+    from walker.files.envimport import environment_yaml, read_openrdw, read_pasumi
+
+    n = len(args.files)
+    if args.format == "pasumi" and n > 2:
+        raise ConfigError(f"walker import pasumi takes BOUNDARY.txt [OBSTACLES.txt], got {n} files")
+    if args.format == "openrdw" and n != 1:
+        raise ConfigError(f"walker import openrdw takes one SPACE.txt, got {n} files")
+    geo = read_pasumi(*args.files) if args.format == "pasumi" else read_openrdw(args.files[0])
+    out = None if args.out is None else Path(args.out)
+    what = " + ".join(Path(f).name for f in args.files)
+    text = environment_yaml(geo, name=args.name or (out or Path(args.files[0])).stem,
+                            description=f"Imported by 'walker import {args.format}' from {what}")
+    if out is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    k = len(geo.obstacles)
+    print(f"wrote {out}: a boundary of {len(geo.boundary)} vertices and {k} obstacle"
+          f"{'' if k == 1 else 's'}; include it with 'physical: {{include: {out.name}}}'")
+    return EXIT_OK
+
+
 def _cmd_list(args) -> int:
     from walker.cli.listing import listing
 
@@ -325,6 +366,7 @@ def _commands() -> dict:
 
     return {"run": _cmd_run, "compare": _cmd_compare, "paper": _cmd_paper,
             "experiment": _cmd_experiment, "validate": _cmd_validate, "list": _cmd_list,
+            "import": _cmd_import,
             "bench": _cmd_bench,
             **cli_render.COMMANDS}
 
