@@ -23,6 +23,7 @@ from walker.cli.args import (
     _Parser,
     _positive_int,
     _seed,
+    _users,
     _world_file,
     add_execution_options,
     add_trial_options,
@@ -42,6 +43,13 @@ _EPILOG = ("Start with 'walker run WORLD.yaml --controller vispoly --paths 3 --o
            "'walker list' shows the controllers, reset policies and path models; "
            "'walker COMMAND --help' the options of a command. Documentation: docs/ in the "
            "repository.")
+
+
+def _add_metric_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--metric", action="append", default=[], metavar="NAME",
+                   help="also test this trials.csv column (repeatable), e.g. "
+                        "injected_rotation_deg or mean_distance_to_wall_m (docs/model.md#metrics); "
+                        "resets and resets per metre are always tested")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -73,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("worlds", nargs="+", type=_world_file, metavar="WORLD", help="world file(s)")
     add_trial_options(p, multi=True, one_path=False)
     add_execution_options(p)
+    _add_metric_option(p)
 
     p = sub.add_parser("paper", help="reproduce the paper's four experiments",
                        description="Run Vis-Poly, ARC, APF and S2C on the paper's four "
@@ -95,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     p._sub = "experiment"
     p.add_argument("study", type=_world_file, metavar="STUDY", help="study file (YAML)")
     add_execution_options(p)
+    _add_metric_option(p)
 
     p = sub.add_parser("validate", help="check world files (or every .yaml in a folder)",
                        description="Check world and study files: 'OK FILE', or one line naming "
@@ -114,7 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="speed: frames/s, µs per visibility query, memory",
                        description="Measure frames/s per controller, µs per visibility polygon, "
-                       "memory growth over many paths and the time of 'walker paper'.")
+                       "memory growth over many paths, the time of 'walker paper' and "
+                       "user-frames/s with several users in the Exp 2 room.")
     p._sub = "bench"
     p.add_argument("--paths", type=_positive_int, default=16, metavar="N",
                    help="paths of each frames/s run (default: %(default)s)")
@@ -125,12 +136,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="repetitions of each timing; the best is reported (default: "
                         "%(default)s)")
     p.add_argument("--controllers", default=None, metavar="A,B,...",
-                   help="comma-separated (default: every bundled controller)")
+                   help="comma-separated (default: every bundled controller; vispoly,arc in "
+                        "the users rows)")
     p.add_argument("--memory-paths", type=_positive_int, default=128, metavar="N",
                    help="paths of the memory-growth run (default: %(default)s)")
     p.add_argument("--paper-paths", type=int, default=10, metavar="N",
                    help="paths of the timed 'walker paper' run; 0 skips it (default: "
                         "%(default)s; the paper uses 100)")
+    p.add_argument("--rows", type=_bench_rows, default=None, metavar="GROUP,...",
+                   help="run only these groups of rows: frames, visibility, memory, paper, "
+                        "users (default: all)")
+    p.add_argument("--users", type=_users, default=(1, 2, 4, 8), metavar="N,N,...",
+                   help="numbers of users of the user-frames/s rows (default: 1,2,4,8)")
+    p.add_argument("--waypoints", type=_positive_int, default=None, metavar="N",
+                   help="waypoints per path in the user-frames/s rows (default: the world's, "
+                        "100)")
 
     p = sub.add_parser("import", help="an environment file from the authors' or OpenRDW's "
                        "text format", description="Write a schema-1 environment file "
@@ -151,6 +171,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     pictures.add_parsers(sub)
     return parser
+
+
+def _bench_rows(text: str) -> tuple[str, ...]:
+    from walker.analysis.bench import ROWS
+
+    groups = tuple(g.strip() for g in text.split(",") if g.strip())
+    bad = [g for g in groups if g not in ROWS]
+    if not groups or bad:
+        raise argparse.ArgumentTypeError(f"expected some of {','.join(ROWS)}, got {text!r}")
+    return groups
 
 
 # --- commands ----------------------------------------------------------------------------------
@@ -199,13 +229,14 @@ def _final_status(rows) -> int:
 
 
 def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) -> int:
-    from walker.analysis.report import paper_tables, write_compare
+    from walker.analysis.report import check_metric, paper_tables, write_compare
     from walker.simulation.experiment import run_study
 
+    metrics = [check_metric(m) for m in getattr(args, "metric", [])]
     rows = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
                      slots=args.slots, progress=progress_bar(label))
     labels = [c.label for c in study.controllers]
-    comps = write_compare(rows, out, labels, paper=paper)
+    comps = write_compare(rows, out, labels, metrics=metrics, paper=paper)
     for c in comps:
         meds = ", ".join(f"{d.controller} {d.median:g}" for d in c.descriptive["resets"])
         a = c.anova["resets"]
@@ -356,7 +387,8 @@ def _cmd_bench(args) -> int:
     names = args.controllers.split(",") if args.controllers else None
     rows = run_benchmarks(controllers=names, paths=args.paths, slots=args.slots,
                           repeats=args.repeats, memory_paths=args.memory_paths,
-                          paper_paths=args.paper_paths)
+                          paper_paths=args.paper_paths, rows=args.rows, users=args.users,
+                          waypoints=args.waypoints)
     print(format_rows(rows))
     return 0
 

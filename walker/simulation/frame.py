@@ -45,6 +45,8 @@ __all__ = [
     "apply_motion",
     "finish_frame",
     "start_resets",
+    "record_metrics",
+    "METRIC_SLOTS",
     "TRACE_COLUMNS",
 ]
 
@@ -198,14 +200,15 @@ def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_st
 
 
 @njit(cache=True)
-def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, phys, virt,
-                 old_phys, old_virt, dt):
+def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn, phys,
+                 virt, old_phys, old_virt, dt):
     """Pose update of every live slot (docs/model.md#gains).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
     (turning frames), then on walking frames the curvature rate turns it ``curv·dt`` before the
     step of ``g_trans·|Δp|`` along the new heading. Reset mode: the physical heading turns
-    ``reset_gain·dθ`` and the virtual pose stays frozen (docs/model.md#reset-execution).
+    ``reset_gain·dθ + reset_turn`` (the freeze-turn's fixed turn per frame) and the virtual pose
+    stays frozen (docs/model.md#reset-execution).
     """
     for b in range(live.shape[0]):
         if not live[b]:
@@ -228,7 +231,7 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, p
             virt[b, 1] = entry[b, 1]
             virt[b, 2] = wrap_angle(entry[b, 2])
         else:
-            th += reset_gain[b] * dth
+            th += reset_gain[b] * dth + reset_turn[b]
             if dpos != 0.0:
                 phys[b, 0] += dpos * math.cos(th)
                 phys[b, 1] += dpos * math.sin(th)
@@ -241,7 +244,7 @@ def finish_frame(
     phys, virt, old_phys, old_virt, touch, body, corner_normal, radius_m, segs, seg_obj, obj_kind,
     ring_xy, ring_off, n_segs, n_rings, n_static_segs, n_solid_segs, n_solid_rings, trigger_m,
     frames, reset_frames, undone, vdist, pdist, stall, colliding, collisions, collision_frames,
-    start, done,
+    clear_out, start, done,
 ):
     """After the physics step: undo, consume, trigger, count contact (docs/model.md#contact).
 
@@ -267,7 +270,8 @@ def finish_frame(
       the next frame.
     * Contact: ``colliding[b]`` is whether the body overlaps any physical geometry (moving
       obstacles included) at the end of the frame; ``collision_frames`` counts such frames and
-      ``collisions`` the runs of them (contact events).
+      ``collisions`` the runs of them (contact events); ``clear_out[b]`` is the centre's distance
+      to that geometry.
     * ``done[b]`` when the path and the reset queue are exhausted.
     * ``stall[b]`` counts resets since the user last advanced along the path (a watchdog).
     """
@@ -321,6 +325,7 @@ def finish_frame(
             c = min(clear_static, clearance_range(fx, fy, segs[b], n_static_segs, n_segs))
         else:
             c = clearance_range(fx, fy, segs[b], 0, n_segs)
+        clear_out[b] = c
         hit = c < radius_m
         if hit:
             collision_frames[b] += 1
@@ -345,9 +350,10 @@ def finish_frame(
 
 @njit(cache=True)
 def start_resets(
-    slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain, resets,
-    reset_frames, n_turn_frames, turn_step, antiparallel_fix, post_dyn, post_dyn_frames,
-    dyn_nearest, pause_v, pause_v_frames, pause_p, pause_p_frames, cool_p, stall,
+    slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain,
+    reset_turn, freeze, resets, reset_frames, n_turn_frames, turn_step, antiparallel_fix,
+    post_dyn, post_dyn_frames, dyn_nearest, pause_v, pause_v_extra, pause_p, pause_p_extra,
+    cool_p, stall,
 ):
     """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution).
 
@@ -359,6 +365,10 @@ def start_resets(
     (docs/differences.md#antiparallel). Moving obstacles pause (virtual: the frozen window;
     physical: longer, docs/model.md#moving-pause); a physical one that has just stood still for its
     longest run walks on first (``cool_p``, see :func:`advance_moving`).
+
+    With ``freeze`` (the freeze-turn, docs/model.md#freeze) the virtual world holds still instead:
+    the user turns physically the short way to the target at the turn speed (``reset_turn`` per
+    reset frame, in ``ceil(|a|/δ)`` frames), and every queued entry is the frozen virtual pose.
     """
     for i in range(slots.shape[0]):
         b = slots[i]
@@ -369,21 +379,31 @@ def start_resets(
         a = signed_angle(hx, hy, dx, dy)
         if antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
             a = math.pi
-        sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
-        c = -sa * (2.0 * math.pi - abs(a))
-        reset_gain[b] = abs(c) / (2.0 * math.pi)
-        sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
-        # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
-        h = virt[b, 2]
-        n = n_turn_frames
-        queue[b, n, 2] = h
-        for k in range(1, n + 1):
-            h = h - sc * turn_step
-            h = h % (2.0 * math.pi)
-            queue[b, n - k, 2] = h
-        for j in range(n + 1):
-            queue[b, j, 0] = virt[b, 0]
-            queue[b, j, 1] = virt[b, 1]
+        if freeze:
+            n = max(1, int(math.ceil(abs(a) / turn_step - 1e-12)))
+            reset_gain[b] = 0.0
+            reset_turn[b] = a / n
+            for j in range(n + 1):
+                queue[b, j, 0] = virt[b, 0]
+                queue[b, j, 1] = virt[b, 1]
+                queue[b, j, 2] = virt[b, 2]
+        else:
+            sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+            c = -sa * (2.0 * math.pi - abs(a))
+            reset_gain[b] = abs(c) / (2.0 * math.pi)
+            reset_turn[b] = 0.0
+            sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
+            # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
+            h = virt[b, 2]
+            n = n_turn_frames
+            queue[b, n, 2] = h
+            for k in range(1, n + 1):
+                h = h - sc * turn_step
+                h = h % (2.0 * math.pi)
+                queue[b, n - k, 2] = h
+            for j in range(n + 1):
+                queue[b, j, 0] = virt[b, 0]
+                queue[b, j, 1] = virt[b, 1]
         q_pos[b] = 0
         q_len[b] = n + 1
         mode[b] = MODE_RESET
@@ -394,7 +414,57 @@ def start_resets(
         if dyn_nearest[i]:
             post_dyn[b] = post_dyn_frames
         for k in range(pause_v.shape[1]):
-            pause_v[b, k] = pause_v_frames
+            pause_v[b, k] = n + pause_v_extra
         for k in range(pause_p.shape[1]):
             if cool_p[b, k] == 0:
-                pause_p[b, k] = pause_p_frames
+                pause_p[b, k] = n + pause_p_extra
+
+
+# columns of the per-slot metric accumulator (record_metrics; walker.simulation.sim reads them)
+M_TRANS_M, M_ROT_RAD, M_CURV_RAD = 0, 1, 2  # injected translation / rotation by gain / curvature
+M_N_WALK, M_SUM_GT, M_MIN_GT, M_MAX_GT = 3, 4, 5, 6
+M_N_TURN, M_SUM_GR, M_MIN_GR, M_MAX_GR = 7, 8, 9, 10
+M_SUM_CURV, M_MIN_CURV, M_MAX_CURV = 11, 12, 13  # |rate|, and the signed extremes (rad/s)
+M_SUM_CLEAR, M_SUM_CENTRE = 14, 15
+METRIC_SLOTS = 16
+
+
+@njit(cache=True)
+def record_metrics(live, decide, accepted, delta, g_rot, g_trans, curv, phys, clear, cx, cy, dt,
+                   acc):
+    """Accumulate each live slot's per-trial metrics after the frame (docs/model.md#metrics).
+
+    On a redirected (normal-mode) frame whose step was accepted: the injected translation
+    ``|g_t − 1|·|Δp|`` and the gain's statistics on walking frames, the rotation from the rotation
+    gain ``|g_r − 1|·|dθ|`` on turning frames, the rotation from curvature ``|rate|·dt`` on
+    walking frames. Every frame: the distance to the nearest physical geometry and to the room's
+    centre (``cx``, ``cy``). Resets are not redirection and are left out.
+    """
+    for b in range(live.shape[0]):
+        if not live[b]:
+            continue
+        acc[b, M_SUM_CLEAR] += clear[b]
+        acc[b, M_SUM_CENTRE] += math.hypot(phys[b, 0] - cx, phys[b, 1] - cy)
+        if not decide[b] or not accepted[b]:
+            continue
+        dth = delta[b, 2]
+        dpos = math.hypot(delta[b, 0], delta[b, 1])
+        if dth != 0.0:
+            g = g_rot[b]
+            acc[b, M_ROT_RAD] += abs(g - 1.0) * abs(dth)
+            acc[b, M_N_TURN] += 1.0
+            acc[b, M_SUM_GR] += g
+            acc[b, M_MIN_GR] = min(acc[b, M_MIN_GR], g)
+            acc[b, M_MAX_GR] = max(acc[b, M_MAX_GR], g)
+        elif dpos != 0.0:
+            g = g_trans[b]
+            k = curv[b]
+            acc[b, M_TRANS_M] += abs(g - 1.0) * dpos
+            acc[b, M_CURV_RAD] += abs(k) * dt
+            acc[b, M_N_WALK] += 1.0
+            acc[b, M_SUM_GT] += g
+            acc[b, M_MIN_GT] = min(acc[b, M_MIN_GT], g)
+            acc[b, M_MAX_GT] = max(acc[b, M_MAX_GT], g)
+            acc[b, M_SUM_CURV] += abs(k)
+            acc[b, M_MIN_CURV] = min(acc[b, M_MIN_CURV], k)
+            acc[b, M_MAX_CURV] = max(acc[b, M_MAX_CURV], k)
