@@ -16,6 +16,7 @@ walker --version
 walker list --brief
 walker validate "$("$work/venv/bin/python" -c 'import walker; print(walker.bundled_world("exp1"))')"
 walker validate "$("$work/venv/bin/python" -c 'import walker; print(walker.bundled_world("rooms/openrdw-L-1"))')"
+walker validate "$("$work/venv/bin/python" -c 'import importlib.resources as r; print(r.files("walker.worlds") / "studies" / "room-size.yaml")')"
 walker paper --paths 2 --workers 2 --out runs/paper
 test -s runs/paper/paper.md
 echo "check_wheel: the installed wheel works from an empty folder"

@@ -149,3 +149,32 @@ def test_the_rooms_are_bundled():
     assert walker.bundled_world("rooms/openrdw-L-1") == ROOT / "worlds" / "rooms" / "openrdw-L-1.yaml"
     assert {k for k in walker.bundled_worlds() if k.startswith("rooms/")} == {
         f"rooms/{p.stem}" for p in ROOMS}
+
+
+def test_the_room_size_study():
+    """worlds/studies/room-size.yaml: OpenRDW's square at 5..30 m, the standard controllers with
+    the 2:1 turn and R2FD (docs/model.md#room-size-study)."""
+    from walker.files.studyfile import load_study
+
+    sf = load_study(ROOT / "worlds" / "studies" / "room-size.yaml")
+    s = sf.study
+    assert sf.name == "room-size" and s.paths == 20
+    assert {(c.name, c.reset) for c in s.controllers} == {
+        (c, r) for c in ("s2c", "s2o", "apf", "arc", "vispoly") for r in ("two_one", "r2fd")}
+    assert len(s.controllers) == 10
+    assert dict(s.sweep) == {"room_size_m": (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)}
+    [world] = s.worlds
+    w = walker.load_world(world)
+    assert shapely.Polygon(w.physical.boundary).bounds == (-2.5, -2.5, 2.5, 2.5)
+    assert w.path.model == "random_turn" and w.path.params["length_m"] == 400
+
+
+def test_experiment_paths_and_seed_override_the_study_file(tmp_path):
+    study = tmp_path / "s.yaml"
+    study.write_text(f"schema: 1\nworlds: [{ROOT / 'worlds' / 'empty-square.yaml'}]\n"
+                     "controllers: [none]\npaths: 3\nseed: 0\n")
+    assert main(["experiment", str(study), "--paths", "1", "--seed", "5", "--workers", "1",
+                 "--out", str(tmp_path / "o")]) == 0
+    with open(tmp_path / "o" / "trials.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["path"], r["seed"]) for r in rows] == [("0", "5")]

@@ -11,6 +11,7 @@ the same command resumes.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -103,6 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "write its report.")
     p._sub = "experiment"
     p.add_argument("study", type=_world_file, metavar="STUDY", help="study file (YAML)")
+    p.add_argument("--paths", type=_positive_int, default=None, metavar="N",
+                   help="paths per world and sweep point (default: the study file's 'paths')")
+    p.add_argument("--seed", type=_seed, default=None,
+                   help="run seed (default: the study file's 'seed')")
     add_execution_options(p)
     _add_metric_option(p)
 
@@ -294,9 +299,14 @@ def _cmd_experiment(args) -> int:
     from walker.files.worldfile import load_world
 
     sf = load_study(args.study)
-    for w in sf.study.worlds:
+    study = sf.study
+    if args.paths is not None:
+        study = dataclasses.replace(study, paths=args.paths)
+    if args.seed is not None:
+        study = dataclasses.replace(study, seed=args.seed)
+    for w in study.worlds:
         check_world_settings(load_world(w))
-    return _run_and_report(sf.study, Path(args.out), args, label=sf.name)
+    return _run_and_report(study, Path(args.out), args, label=sf.name)
 
 
 def _validation_targets(items: Sequence[str]) -> list[Path]:
