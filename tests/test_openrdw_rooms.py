@@ -178,3 +178,17 @@ def test_experiment_paths_and_seed_override_the_study_file(tmp_path):
     with open(tmp_path / "o" / "trials.csv") as f:
         rows = list(csv.DictReader(f))
     assert [(r["path"], r["seed"]) for r in rows] == [("0", "5")]
+
+
+def test_a_room_bundles_with_its_environment_files(tmp_path):
+    """A remote worker gets the room and both included files, in the same layout."""
+    from walker.files.bundle import bundle_world, materialise
+
+    room = ROOT / "worlds" / "rooms" / "openrdw-T-1.yaml"
+    b = bundle_world(room)
+    assert [rel for rel, _, _ in b.files] == ["rooms/openrdw-T-1.yaml",
+                                               "environments/openrdw-T-1.yaml",
+                                               "environments/openrdw-open.yaml"]
+    here, there = walker.load_world(room), walker.load_world(materialise(b, tmp_path))
+    assert np.array_equal(here.physical.boundary, there.physical.boundary)
+    assert np.array_equal(here.physical.obstacles[0], there.physical.obstacles[0])
