@@ -150,3 +150,26 @@ def test_real_scheduler_and_worker_in_other_folders_equal_the_serial_run(tmp_pat
             except subprocess.TimeoutExpired:
                 p.kill()
     assert comparable(remote) == comparable(serial)
+
+
+def test_included_environments_and_recorded_walks_travel_with_the_world(tmp_path):
+    (tmp_path / "rooms").mkdir()
+    (tmp_path / "rooms" / "room.yaml").write_text(
+        "schema: 1\nenvironment:\n  boundary: [[0, 0], [6, 0], [6, 6], [0, 6]]\n")
+    walk = "x,y,t\n" + "".join(f"{0.05 * i},0,{0.1 * i}\n" for i in range(60))
+    (tmp_path / "walks").mkdir()
+    (tmp_path / "walks" / "walk.csv").write_text(walk)
+    (tmp_path / "w").mkdir()
+    world = tmp_path / "w" / "w.yaml"
+    world.write_text("schema: 1\nphysical: {include: ../rooms/room.yaml}\n"
+                     "virtual: {boundary: [[-50, -50], [50, -50], [50, 50], [-50, 50]]}\n"
+                     "path: {model: replay, file: ../walks/walk.csv}\n")
+    bundle = bundle_world(world)
+    assert sorted(rel for rel, _, _ in bundle.files) == ["rooms/room.yaml", "w/w.yaml",
+                                                         "walks/walk.csv"]
+    for folder in ("rooms", "walks", "w"):
+        shutil.rmtree(tmp_path / folder)
+    from walker.paths import generate_trial
+
+    again = load_world(materialise(bundle, tmp_path / "cache"))
+    assert len(generate_trial(again, 0, 0).entries) > 0

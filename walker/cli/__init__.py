@@ -11,6 +11,7 @@ the same command resumes.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -112,6 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "write its report.")
     p._sub = "experiment"
     p.add_argument("study", type=_world_file, metavar="STUDY", help="study file (YAML)")
+    p.add_argument("--paths", type=_positive_int, default=None, metavar="N",
+                   help="paths per world and sweep point (default: the study file's 'paths')")
+    p.add_argument("--seed", type=_seed, default=None,
+                   help="run seed (default: the study file's 'seed')")
     add_execution_options(p)
     _add_metric_option(p)
 
@@ -171,6 +176,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, metavar="PNG",
                    help="write the scaling rows' figure (µs per query and frames/s against "
                         "the edge count) to this file")
+
+    p = sub.add_parser("import", help="an environment file from the authors' or OpenRDW's "
+                       "text format", description="Write a schema-1 environment file "
+                       "(docs/world-format.md#environment-files) from the authors' C++ "
+                       "environment files (pasumi BOUNDARY.txt [OBSTACLES.txt]) or OpenRDW's "
+                       "tracking-space file (openrdw SPACE.txt); a world includes it with "
+                       "'physical: {include: FILE}'.")
+    p._sub = "import"
+    p.add_argument("format", choices=("pasumi", "openrdw"),
+                   help="pasumi: a boundary file and an optional obstacle file ('//' ends an "
+                        "obstacle); openrdw: one file, the boundary block then one "
+                        "blank-line-separated block per obstacle")
+    p.add_argument("files", nargs="+", metavar="FILE", help="the input file(s)")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="the environment file to write (default: standard output)")
+    p.add_argument("--name", default=None, help="its name (default: the output file's stem, or "
+                   "the first input's)")
 
     pictures.add_parsers(sub)
     return parser
@@ -312,11 +334,16 @@ def _cmd_experiment(args) -> int:
     from walker.files.worldfile import load_world
 
     sf = load_study(args.study)
-    for w in sf.study.worlds:
+    study = sf.study
+    if args.paths is not None:
+        study = dataclasses.replace(study, paths=args.paths)
+    if args.seed is not None:
+        study = dataclasses.replace(study, seed=args.seed)
+    for w in study.worlds:
         world = load_world(w)
         check_world_settings(world)
-        check_streams([world], sf.study.options.rng, sf.study.seed)
-    return _run_and_report(sf.study, Path(args.out), args, label=sf.name)
+        check_streams([world], study.options.rng, study.seed)
+    return _run_and_report(study, Path(args.out), args, label=sf.name)
 
 
 def _validation_targets(items: Sequence[str]) -> list[Path]:
@@ -339,7 +366,8 @@ def _validation_targets(items: Sequence[str]) -> list[Path]:
 
 
 def _validate_one(path: Path) -> None:
-    """Check a world file, or a study file (a mapping with 'worlds' and 'controllers')."""
+    """Check a world file, a study file (a mapping with 'worlds' and 'controllers') or an
+    environment file (a mapping with 'environment')."""
     from walker.files.studyfile import is_study_file, load_study
     from walker.files.worldfile import load_world
 
@@ -347,6 +375,11 @@ def _validate_one(path: Path) -> None:
         sf = load_study(path)
         for w in sf.study.worlds:
             check_world_settings(load_world(w))
+        return
+    from walker.files.worldfile import is_environment_file, load_environment
+
+    if is_environment_file(path):  # docs/world-format.md#environment-files
+        load_environment(path)
         return
     check_world_settings(load_world(path))
 
@@ -362,6 +395,30 @@ def _cmd_validate(args) -> int:
         else:
             print(f"OK {path}")
     return status
+
+
+def _cmd_import(args) -> int:
+    from walker.files.atomic import atomic_write
+    from walker.files.envimport import environment_yaml, read_openrdw, read_pasumi
+
+    n = len(args.files)
+    if args.format == "pasumi" and n > 2:
+        raise ConfigError(f"walker import pasumi takes BOUNDARY.txt [OBSTACLES.txt], got {n} files")
+    if args.format == "openrdw" and n != 1:
+        raise ConfigError(f"walker import openrdw takes one SPACE.txt, got {n} files")
+    geo = read_pasumi(*args.files) if args.format == "pasumi" else read_openrdw(args.files[0])
+    out = None if args.out is None else Path(args.out)
+    what = " + ".join(Path(f).name for f in args.files)
+    text = environment_yaml(geo, name=args.name or (out or Path(args.files[0])).stem,
+                            description=f"Imported by 'walker import {args.format}' from {what}")
+    if out is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    k = len(geo.obstacles)
+    print(f"wrote {out}: a boundary of {len(geo.boundary)} vertices and {k} obstacle"
+          f"{'' if k == 1 else 's'}; include it with 'physical: {{include: {out.name}}}'")
+    return EXIT_OK
 
 
 def _cmd_list(args) -> int:
@@ -389,6 +446,7 @@ def _commands() -> dict:
 
     return {"run": _cmd_run, "compare": _cmd_compare, "paper": _cmd_paper,
             "experiment": _cmd_experiment, "validate": _cmd_validate, "list": _cmd_list,
+            "import": _cmd_import,
             "bench": _cmd_bench,
             **cli_render.COMMANDS}
 

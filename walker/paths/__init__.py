@@ -34,6 +34,7 @@ from walker.paths.base import (
     sample_waypoint,
     trial_streams,
 )
+from walker.paths.openrdw import OPENRDW_PATH_MODELS
 from walker.paths.waypoints import file_path, waypoint_path
 from walker.types import Pose
 from walker.world import World
@@ -79,6 +80,9 @@ PATH_MODELS: dict[str, Callable[[World, TrialStreams, int], TrialPath]] = {
     "orca": _orca_model,
 }
 """Path models by name: ``generate(world, streams, path_index) -> TrialPath``."""
+
+# OpenRDW's generators and the replay of a recorded walk (walker.paths.openrdw)
+PATH_MODELS.update(OPENRDW_PATH_MODELS)
 
 
 def path_rng(world: World) -> str:
