@@ -792,6 +792,14 @@ def test_every_parameter_is_documented():
     from walker.files.worldfile import MOVING_OBSTACLE_PARAMS
 
     text = DOC.read_text()
+    if "<!-- walker:paths -->" in text:  # the site generates the path models' table
+        import importlib.util
+
+        hook = DOC.parent / "hooks" / "walker_docs.py"
+        spec = importlib.util.spec_from_file_location("walker_docs_hook", hook)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        text += mod.paths_table()
     names = [*USER_PARAMS, *MOVING_OBSTACLE_PARAMS, *PATH_MODEL_PARAMS]
     names += [n for table in PATH_MODEL_PARAMS.values() for n in table]
     missing = [n for n in names if f"`{n}`" not in text]
