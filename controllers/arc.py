@@ -23,12 +23,19 @@ from walker.defaults import (
     MIN_TRANSLATION_GAIN,
 )
 from walker.geometry import ray_cast
+from walker.geometry.float32 import (
+    curvature_deg_f32,
+    rad_2_vec_f32,
+    ray_distance_f32,
+    slot_walls_f32,
+    wall_buffers_f32,
+)
 from walker.geometry.visindex import engine_index, engine_ray_cast
 from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.world import World
 
-__all__ = ["ARC", "arc_kernel"]
+__all__ = ["ARC", "arc_kernel", "arc_kernel_f32"]
 
 INITIAL_PREV_LOSS_M = -1.0
 """``L_prev`` before a trial's first controller call (docs/model.md#arc, step 5)."""
@@ -37,6 +44,7 @@ IDENTITY_ROTATION_GAIN = 1.0
 """``g_prev`` of the rotation smoothing at the start of a trial (docs/model.md#arc, step 3)."""
 
 SMOOTHING_MODES = ("authors", "working")
+MEMORY_MODES = ("trial", "run")
 
 # Layout of the packed parameter vector handed to the kernel (one array instead of many scalars
 # keeps the per-frame call cheap).
@@ -165,6 +173,76 @@ def _compiled_decide(state):
     return None
 
 
+@njit(cache=True)
+def _three_rays_f32(pose, walls, n):
+    """:func:`_three_rays` as the authors' ``arc::update_losses`` casts them, in float32."""
+    hx, hy = rad_2_vec_f32(np.float32(pose[2]))
+    x = np.float32(pose[0])
+    y = np.float32(pose[1])
+    return (ray_distance_f32(x, y, hx, hy, walls, n), ray_distance_f32(x, y, hy, -hx, walls, n),
+            ray_distance_f32(x, y, -hy, hx, walls, n))
+
+
+@njit(cache=True)
+def arc_kernel_f32(decide, first_frame, phys, virt, delta, psegs, pn, pns, pstatic, pbuf, vsegs,
+                   vn, vns, vstatic, vbuf, prm, curv_full, working, prev_loss, prev_gain, g_rot,
+                   g_trans, g_curv):
+    """:func:`arc_kernel` as the authors' ``arc::update`` computes it in float32
+    (``src/arc.cpp`` at 94e7159; ``simulation.arithmetic: authors``, docs/model.md#arithmetic).
+
+    Rays, losses and their comparisons in float32; the rotation gain
+    ``(1 − a)·g_prev + a·g_target``, the curvature ``radians(min(c·|min(1, L)|, c))`` in rad/s
+    with ``c = curv_full`` their ``360 / (2π·r)`` in deg/s (``L`` divided by
+    ``full_curvature_loss_m``, 1 by default) and the translation gain ``clamp(P_N / V_N)`` in
+    float32. The outputs are float32 values.
+    """
+    f32 = np.float32
+    threshold = f32(prm[_P_THRESHOLD])
+    alpha = f32(prm[_P_SMOOTH])
+    full = f32(curv_full)
+    scale_m = f32(prm[_P_FULL_LOSS])
+    lo = f32(prm[_P_TRANS_MIN])
+    hi = f32(prm[_P_TRANS_MAX])
+    for b in range(decide.shape[0]):
+        if not decide[b]:
+            continue
+        mp = slot_walls_f32(pstatic, psegs[b], pns, pn, pbuf)
+        mv = slot_walls_f32(vstatic, vsegs[b], vns, vn, vbuf)
+        p_n, p_e, p_w = _three_rays_f32(phys[b], pbuf, mp)
+        v_n, v_e, v_w = _three_rays_f32(virt[b], vbuf, mv)
+        l_n = p_n - v_n
+        l_e = p_e - v_e
+        l_w = p_w - v_w
+        loss = abs(l_n) + abs(l_e) + abs(l_w)
+        rot = f32(1.0)
+        trans = f32(1.0)
+        curv = f32(0.0)
+        dth = delta[b, 2]
+        if not (loss < threshold or first_frame[b]):
+            if dth != 0.0:
+                target = f32(prm[_P_ROT_MIN] if loss > f32(prev_loss[b]) else prm[_P_ROT_MAX])
+                rot = (f32(1.0) - alpha) * f32(prev_gain[b]) + target * alpha
+            elif delta[b, 0] != 0.0 or delta[b, 1] != 0.0:
+                if l_w > l_e:  # set_curvature_gain in deg/s, then math::radians
+                    c = min(full * abs(min(f32(1.0), l_w / scale_m)), full)
+                    curv = (c * f32(math.pi)) / f32(180.0)
+                elif l_e > l_w:
+                    c = min(full * abs(min(f32(1.0), l_e / scale_m)), full)
+                    curv = -((c * f32(math.pi)) / f32(180.0))
+                if l_n != 0.0:
+                    trans = p_n / v_n
+                    if not trans > lo:
+                        trans = lo
+                    if not trans < hi:
+                        trans = hi
+        if working and dth != 0.0:
+            prev_gain[b] = rot
+        prev_loss[b] = loss
+        g_rot[b] = rot
+        g_trans[b] = trans
+        g_curv[b] = curv
+
+
 class ARC(BaseController):
     """Alignment-based redirection (docs/model.md#arc), with the authors' quirks by default.
 
@@ -205,7 +283,11 @@ class ARC(BaseController):
       skip only global frame 0 (docs/differences.md#carry-over). In walker every trial is
       independent of the others and of its slot, so the first-frame exception applies at each
       trial's first frame (``obs.first_frame``) and ``L_prev`` starts at −1 (and ``g_prev`` at 1)
-      in every trial (:meth:`start_trial`).
+      in every trial (:meth:`start_trial`). ``memory="run"`` does what the authors do: path k
+      starts from path k−1's ``L_prev`` and its first frame is redirected; the simulation then
+      walks the paths of a run as one chain (docs/model.md#arc-memory), which gives the same
+      results for any number of workers or slots and for resumed runs, at the cost of walking
+      paths 0..k−1 in every process that needs path k.
     * A virtual forward distance of 0 (only possible on an edge) gives the maximum translation
       gain, the limit of ``P_N/V_N``.
     """
@@ -239,6 +321,13 @@ class ARC(BaseController):
               cite="docs/differences.md#arc-smoothing",
               doc="'authors': g_prev is never updated (gains 0.95875 / 1.03); 'working': g_prev "
                   "is the last turning frame's gain"),
+        Param(name="memory", default="trial", kind=str, choices=MEMORY_MODES,
+              cite="docs/model.md#arc-memory (run: github.com/pasumi/pasumi src/arc.cpp at "
+                   "94e7159, prev_loss is never reset and only timestep 0 is skipped)",
+              doc="'trial': L_prev and the first-frame exception start afresh in every trial "
+                  "(trials independent); 'run': as the authors, L_prev passes from each path to "
+                  "the next and only path 0's first frame is skipped, so the paths of a run are "
+                  "walked as one chain in path order"),
     )
 
     def __init__(self, **params: Any) -> None:
@@ -254,37 +343,81 @@ class ARC(BaseController):
         self._prm[_P_FULL_LOSS] = p["full_curvature_loss_m"]
         self._prm[_P_SMOOTH] = p["smoothing_factor"]
         self._working = p["smoothing"] == "working"
+        self._run_memory = p["memory"] == "run"
         self.prev_loss_m = np.zeros(0)
         self.prev_rotation_gain = np.zeros(0)
+        self._fresh = np.zeros(0, dtype=np.bool_)
 
     def bind(self, world: World, n_slots: int) -> None:
         """Allocate the per-slot memory (``L_prev``, ``g_prev``) for ``n_slots`` slots."""
         super().bind(world, n_slots)
         self.prev_loss_m = np.full(n_slots, INITIAL_PREV_LOSS_M)
         self.prev_rotation_gain = np.full(n_slots, IDENTITY_ROTATION_GAIN)
+        self._fresh = np.ones(n_slots, dtype=np.bool_)
         self._index = (engine_index(world.physical), engine_index(world.virtual))
+        self._f32 = None
+        if world.rules.authors_arithmetic:  # docs/model.md#arithmetic
+            self._f32 = (wall_buffers_f32(world.physical), wall_buffers_f32(world.virtual),
+                         float(curvature_deg_f32(float(self.params["curvature_radius_m"]))))
 
     def start_trial(self, slot: int) -> None:
         """Forget ``slot``'s memory: ``L_prev = −1``, ``g_prev = 1`` (see Notes)."""
         self.prev_loss_m[slot] = INITIAL_PREV_LOSS_M
         self.prev_rotation_gain[slot] = IDENTITY_ROTATION_GAIN
+        self._fresh[slot] = True
+
+    @property
+    def carries_memory(self) -> bool:
+        """``memory="run"``: the authors' L_prev passes from each path to the next."""
+        return self._run_memory
+
+    def memory(self, slot: int):
+        """``(L_prev, g_prev)`` at the end of ``slot``'s trial."""
+        return (float(self.prev_loss_m[slot]), float(self.prev_rotation_gain[slot]))
+
+    def restore_memory(self, slot: int, memory) -> None:
+        """Continue from the previous path's ``(L_prev, g_prev)``; this trial's first frame is
+        then redirected like any other (the authors skip only the run's first frame)."""
+        self.prev_loss_m[slot], self.prev_rotation_gain[slot] = memory
+        self._fresh[slot] = False
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
-        arc_kernel(*self.compiled_state(obs))
-        return self.gains
+        self._check_bound(obs)
+        p, v, g = obs.physical, obs.virtual, self.gains
+        first = obs.first_frame & self._fresh if self._run_memory else obs.first_frame
+        f32 = getattr(self, "_f32", None)
+        if f32 is not None:
+            (pstatic, pbuf), (vstatic, vbuf), full = f32
+            arc_kernel_f32(obs.decide, first, obs.physical_pose, obs.virtual_pose,
+                           obs.virtual_delta, p.segs, p.n_segs, p.n_static_segs, pstatic, pbuf,
+                           v.segs, v.n_segs, v.n_static_segs, vstatic, vbuf, self._prm, full,
+                           self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
+                           g.translation, g.curvature_rad_per_s)
+            return g
+        arc_kernel(*self._state(obs, first))
+        return g
 
-    def compiled_state(self, obs: Observation) -> ARCState:
+    def compiled_state(self, obs: Observation) -> ARCState | None:
         """:func:`arc_kernel`'s arguments over ``obs`` (see
-        :func:`walker.observation.compiled_decide`)."""
+        :func:`walker.observation.compiled_decide`); ``None`` in the authors' float32
+        arithmetic and with the run-long memory (their first-frame mask is Python's, per frame)."""
+        self._check_bound(obs)
+        if getattr(self, "_f32", None) is not None or self._run_memory:
+            return None
+        return self._state(obs, obs.first_frame)
+
+    def _check_bound(self, obs: Observation) -> None:
         if obs.n_slots != self.prev_loss_m.shape[0]:
             raise ValueError(
                 f"controller {self.name!r} is bound to {self.prev_loss_m.shape[0]} slots, "
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
+
+    def _state(self, obs: Observation, first: np.ndarray) -> ARCState:
         p, v, g = obs.physical, obs.virtual, self.gains
         pi, vi = self._index
-        return ARCState(obs.decide, obs.first_frame, obs.physical_pose, obs.virtual_pose,
+        return ARCState(obs.decide, first, obs.physical_pose, obs.virtual_pose,
                         obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, pi.use, pi.arrays,
                         vi.use, vi.arrays, self._prm, self._working, self.prev_loss_m,
                         self.prev_rotation_gain, g.rotation, g.translation, g.curvature_rad_per_s)

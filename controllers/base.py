@@ -58,6 +58,10 @@ class BaseController(ABC):
     default_reset: ClassVar[str] = "r2fd"
     PARAMS: ClassVar[Mapping[str, Param]] = {}
     ORDERED: ClassVar[tuple[tuple[str, str], ...]] = ()
+    authors_pose_cos: ClassVar[str] = "double"
+    """With ``simulation.arithmetic: authors``: the ``cos`` of the pose update in the authors'
+    build of this controller, ``"double"`` (C's ``cos``, double product) or ``"float"``
+    (``cosf``); their ARC and Vis-Poly binaries differ (docs/model.md#arithmetic)."""
 
     def __init__(self, **params: Any) -> None:
         self.params: Mapping[str, Scalar] = resolve_params(
@@ -82,6 +86,21 @@ class BaseController(ABC):
         """The state for :func:`walker.observation.compiled_decide` over ``obs`` (its arrays are
         refreshed in place, so the state is built once per simulation), or ``None``: the
         controller is called through :meth:`decide` every frame (the default)."""
+        return None
+
+    @property
+    def carries_memory(self) -> bool:
+        """Does a trial's memory pass on to the next trial of the run (the authors' run-long
+        state, e.g. ARC's ``memory="run"``)? Then :meth:`walker.simulation.sim.BatchSimulation.run`
+        walks the paths of a run as one chain, in path order (docs/model.md#arc-memory)."""
+        return False
+
+    def memory(self, slot: int):
+        """What ``slot``'s finished trial hands on to the next one (when :attr:`carries_memory`)."""
+        return None
+
+    def restore_memory(self, slot: int, memory) -> None:
+        """Continue in ``slot`` from the :meth:`memory` of the previous trial of the run."""
         return None
 
     @abstractmethod

@@ -22,11 +22,13 @@ from walker.resets import make_reset_policy
 from walker.simulation.sim import BatchSimulation, SimOptions
 
 
-def _rows(world, controller, *, paths, slots, fused, users=None, hull_check=False):
+def _rows(world, controller, *, paths, slots, fused, users=None, hull_check=False,
+          arithmetic=None):
     ctrl = make_controller(controller)
     sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0,
                           n_slots=slots, options=SimOptions(fused=fused, users=users,
-                                                            hull_check=hull_check))
+                                                            hull_check=hull_check,
+                                                            arithmetic=arithmetic))
     assert (sim._fused is not None) == fused
     rows = []
     for r in sim.run(range(paths)):
@@ -63,6 +65,17 @@ def test_fused_equals_frame_by_frame(controller, name, slots, users, hull):
     fused = _rows(world, controller, fused=True, **kw)
     _same(fused, _rows(world, controller, fused=False, **kw))
     assert sum(r["resets"] for r in fused) > 0  # the comparison went through resets
+
+
+def test_fused_in_the_authors_arithmetic():
+    """Vis-Poly's float32 path runs fused; ARC's float32 kernel is called frame by frame."""
+    world = with_waypoints(load_world(bundled_world("exp1")), 6)
+    kw = dict(paths=2, slots=1, arithmetic="authors")
+    _same(_rows(world, "vispoly", fused=True, **kw), _rows(world, "vispoly", fused=False, **kw))
+    ctrl = make_controller("arc")
+    sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0, n_slots=1,
+                          options=SimOptions(arithmetic="authors"))
+    assert sim._fused is None
 
 
 def test_fused_needs_a_compiled_controller_and_no_trace():

@@ -471,7 +471,7 @@ CASES = [
      r"0\.5"),
     # -- path
     ("path-model", OK + "path:\n  model: rvo\n", None,
-     r"bad\.yaml:7 path\.model: expected one of 'waypoints', 'orca', 'file', got 'rvo'"),
+     r"bad\.yaml:7 path\.model: expected one of 'waypoints', 'orca', 'file', .*got 'rvo'"),
     ("path-min-gt-max", OK + "path:\n  min_distance_m: 3\n  max_distance_m: 2.5\n", None,
      r"bad\.yaml:7 path\.min_distance_m: expected min_distance_m <= max_distance_m, got "
      r"min_distance_m = 3 > max_distance_m = 2\.5"),
@@ -792,6 +792,14 @@ def test_every_parameter_is_documented():
     from walker.files.worldfile import MOVING_OBSTACLE_PARAMS
 
     text = DOC.read_text()
+    if "<!-- walker:paths -->" in text:  # the site generates the path models' table
+        import importlib.util
+
+        hook = DOC.parent / "hooks" / "walker_docs.py"
+        spec = importlib.util.spec_from_file_location("walker_docs_hook", hook)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        text += mod.paths_table()
     names = [*USER_PARAMS, *MOVING_OBSTACLE_PARAMS, *PATH_MODEL_PARAMS]
     names += [n for table in PATH_MODEL_PARAMS.values() for n in table]
     missing = [n for n in names if f"`{n}`" not in text]

@@ -11,6 +11,7 @@ the same command resumes.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,12 +28,15 @@ from walker.cli.args import (
     _users,
     _world_file,
     add_execution_options,
+    add_stream_options,
     add_trial_options,
+    check_streams,
     check_world_settings,
     controller_specs,
     progress_bar,
     sim_options,
 )
+from walker.defaults import AUTHORS_SEED, DEFAULT_SEED
 from walker.errors import ConfigError, WalkerError
 
 __all__ = ["main", "build_parser"]
@@ -91,12 +95,17 @@ def build_parser() -> argparse.ArgumentParser:
     p._sub = "paper"
     p.add_argument("--paths", type=_positive_int, default=100, metavar="N",
                    help="paths per experiment (default: %(default)s, as in the paper)")
-    p.add_argument("--seed", type=_seed, default=0, help="run seed (default: %(default)s)")
+    p.add_argument("--seed", type=_seed, default=None,
+                   help=f"run seed (default: {DEFAULT_SEED}; with --rng c_rand {AUTHORS_SEED}, "
+                        "the authors' srand seed)")
     add_execution_options(p)
     p.add_argument("--experiments", default="exp1,exp2,exp3,exp4", metavar="LIST",
                    help="comma-separated subset of exp1,exp2,exp3,exp4 (default: all)")
     p.add_argument("--hull-check", action="store_true",
                    help="walker's whole-body rules instead of the authors' centre-only check")
+    add_stream_options(p)
+    p.epilog = ("--rng c_rand draws the paths of Experiments 1-3 from the authors' C rand() "
+                "stream; Experiment 4's ORCA paths have no such stream and stay numpy's.")
 
     p = sub.add_parser("experiment", help="run a study file (worlds × controllers × paths)",
                        description="Run the study a study file describes (its format: "
@@ -104,6 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "write its report.")
     p._sub = "experiment"
     p.add_argument("study", type=_world_file, metavar="STUDY", help="study file (YAML)")
+    p.add_argument("--paths", type=_positive_int, default=None, metavar="N",
+                   help="paths per world and sweep point (default: the study file's 'paths')")
+    p.add_argument("--seed", type=_seed, default=None,
+                   help="run seed (default: the study file's 'seed')")
     add_execution_options(p)
     _add_metric_option(p)
 
@@ -164,6 +177,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the scaling rows' figure (µs per query and frames/s against "
                         "the edge count) to this file")
 
+    p = sub.add_parser("import", help="an environment file from the authors' or OpenRDW's "
+                       "text format", description="Write a schema-1 environment file "
+                       "(docs/world-format.md#environment-files) from the authors' C++ "
+                       "environment files (pasumi BOUNDARY.txt [OBSTACLES.txt]) or OpenRDW's "
+                       "tracking-space file (openrdw SPACE.txt); a world includes it with "
+                       "'physical: {include: FILE}'.")
+    p._sub = "import"
+    p.add_argument("format", choices=("pasumi", "openrdw"),
+                   help="pasumi: a boundary file and an optional obstacle file ('//' ends an "
+                        "obstacle); openrdw: one file, the boundary block then one "
+                        "blank-line-separated block per obstacle")
+    p.add_argument("files", nargs="+", metavar="FILE", help="the input file(s)")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="the environment file to write (default: standard output)")
+    p.add_argument("--name", default=None, help="its name (default: the output file's stem, or "
+                   "the first input's)")
+
     pictures.add_parsers(sub)
     return parser
 
@@ -185,6 +215,7 @@ def _cmd_run(args) -> int:
 
     world = load_world(args.world)
     check_world_settings(world)
+    check_streams([world], args.rng, args.seed)
     [spec] = controller_specs([args.controller], args.param, args.reset, args.reset_param)
     options = sim_options(args, trace=args.trace)
     study = Study(worlds=(args.world,), controllers=(spec,), paths=args.paths, seed=args.seed,
@@ -244,6 +275,11 @@ def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) 
     if paper:
         rules = (" with the whole-body rules (--hull-check)" if study.options.hull_check
                  else " with the authors' rules")
+        if study.options.rng == "c_rand":
+            rules += (f", on the authors' C rand() streams (seed {study.seed}; Exp 4's ORCA "
+                      "paths: numpy)")
+        if study.options.arithmetic == "authors":
+            rules += ", in the authors' float32 arithmetic"
         text = (f"# walker{rules} vs the paper (Williams, Bera & Manocha 2021)\n\n"
                 + paper_tables(comps))
         (out / "paper.md").write_text(text)
@@ -257,7 +293,9 @@ def _cmd_compare(args) -> int:
     from walker.simulation.experiment import Study
 
     for w in args.worlds:
-        check_world_settings(load_world(w))
+        world = load_world(w)
+        check_world_settings(world)
+        check_streams([world], args.rng, args.seed)
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     specs = controller_specs(names, args.param, args.reset, args.reset_param)
     study = Study(worlds=tuple(args.worlds), controllers=tuple(specs), paths=args.paths,
@@ -266,7 +304,7 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_paper(args) -> int:
-    from walker.files.worldfile import bundled_worlds
+    from walker.files.worldfile import bundled_worlds, load_world
     from walker.simulation.experiment import Study
 
     exps = [e.strip() for e in args.experiments.split(",") if e.strip()]
@@ -278,9 +316,16 @@ def _cmd_paper(args) -> int:
         worlds.append(str(bundled[e]))
     from walker.simulation.sim import SimOptions
 
+    seed = args.seed
+    if seed is None:
+        seed = AUTHORS_SEED if args.rng == "c_rand" else DEFAULT_SEED
+    if args.rng == "c_rand":  # Exp 4's ORCA paths keep numpy's streams (SimOptions.world_for)
+        loaded = [load_world(w) for w in worlds]
+        check_streams([w for w in loaded if w.path.model == "waypoints"], "c_rand", seed)
     specs = controller_specs(["vispoly", "arc", "apf", "s2c"])
-    study = Study(worlds=tuple(worlds), controllers=tuple(specs), paths=args.paths, seed=args.seed,
-                  options=SimOptions(hull_check=args.hull_check))
+    study = Study(worlds=tuple(worlds), controllers=tuple(specs), paths=args.paths, seed=seed,
+                  options=SimOptions(hull_check=args.hull_check, rng=args.rng,
+                                     arithmetic=args.arithmetic))
     return _run_and_report(study, Path(args.out), args, label="paper", paper=True)
 
 
@@ -289,9 +334,16 @@ def _cmd_experiment(args) -> int:
     from walker.files.worldfile import load_world
 
     sf = load_study(args.study)
-    for w in sf.study.worlds:
-        check_world_settings(load_world(w))
-    return _run_and_report(sf.study, Path(args.out), args, label=sf.name)
+    study = sf.study
+    if args.paths is not None:
+        study = dataclasses.replace(study, paths=args.paths)
+    if args.seed is not None:
+        study = dataclasses.replace(study, seed=args.seed)
+    for w in study.worlds:
+        world = load_world(w)
+        check_world_settings(world)
+        check_streams([world], study.options.rng, study.seed)
+    return _run_and_report(study, Path(args.out), args, label=sf.name)
 
 
 def _validation_targets(items: Sequence[str]) -> list[Path]:
@@ -314,7 +366,8 @@ def _validation_targets(items: Sequence[str]) -> list[Path]:
 
 
 def _validate_one(path: Path) -> None:
-    """Check a world file, or a study file (a mapping with 'worlds' and 'controllers')."""
+    """Check a world file, a study file (a mapping with 'worlds' and 'controllers') or an
+    environment file (a mapping with 'environment')."""
     from walker.files.studyfile import is_study_file, load_study
     from walker.files.worldfile import load_world
 
@@ -322,6 +375,11 @@ def _validate_one(path: Path) -> None:
         sf = load_study(path)
         for w in sf.study.worlds:
             check_world_settings(load_world(w))
+        return
+    from walker.files.worldfile import is_environment_file, load_environment
+
+    if is_environment_file(path):  # docs/world-format.md#environment-files
+        load_environment(path)
         return
     check_world_settings(load_world(path))
 
@@ -337,6 +395,30 @@ def _cmd_validate(args) -> int:
         else:
             print(f"OK {path}")
     return status
+
+
+def _cmd_import(args) -> int:
+    from walker.files.atomic import atomic_write
+    from walker.files.envimport import environment_yaml, read_openrdw, read_pasumi
+
+    n = len(args.files)
+    if args.format == "pasumi" and n > 2:
+        raise ConfigError(f"walker import pasumi takes BOUNDARY.txt [OBSTACLES.txt], got {n} files")
+    if args.format == "openrdw" and n != 1:
+        raise ConfigError(f"walker import openrdw takes one SPACE.txt, got {n} files")
+    geo = read_pasumi(*args.files) if args.format == "pasumi" else read_openrdw(args.files[0])
+    out = None if args.out is None else Path(args.out)
+    what = " + ".join(Path(f).name for f in args.files)
+    text = environment_yaml(geo, name=args.name or (out or Path(args.files[0])).stem,
+                            description=f"Imported by 'walker import {args.format}' from {what}")
+    if out is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    k = len(geo.obstacles)
+    print(f"wrote {out}: a boundary of {len(geo.boundary)} vertices and {k} obstacle"
+          f"{'' if k == 1 else 's'}; include it with 'physical: {{include: {out.name}}}'")
+    return EXIT_OK
 
 
 def _cmd_list(args) -> int:
@@ -364,6 +446,7 @@ def _commands() -> dict:
 
     return {"run": _cmd_run, "compare": _cmd_compare, "paper": _cmd_paper,
             "experiment": _cmd_experiment, "validate": _cmd_validate, "list": _cmd_list,
+            "import": _cmd_import,
             "bench": _cmd_bench,
             **cli_render.COMMANDS}
 

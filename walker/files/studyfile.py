@@ -18,6 +18,8 @@ Format (schema 1; paths relative to the study file)::
       reset: [two_one, r2fd]       # reset policies, for every controller
     hull_check: false              # optional: force the whole-body rules (as --hull-check)
     authors_antiparallel: false    # optional: the authors' zero-gain reset (docs/differences.md#antiparallel)
+    rng: c_rand                    # optional: force path.rng of waypoint worlds (as --rng)
+    arithmetic: authors            # optional: force simulation.arithmetic (as --arithmetic)
 
 Errors are :class:`~walker.errors.WorldError` naming the file, line and key, like world files
 (the same strict YAML reader, :mod:`walker.files.yamlfile`: no duplicate keys, no anchors, typed scalars).
@@ -29,7 +31,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from walker.defaults import MAX_USERS
+from walker.defaults import ARITHMETIC_MODES, MAX_USERS, PATH_RNGS
 from walker.errors import WorldError, suggest
 from walker.files.yamlfile import MAX_FILE_BYTES, Node, Reader, decode, parse_tree
 from walker.params import Param
@@ -40,7 +42,7 @@ __all__ = ["StudyFile", "load_study", "loads_study", "is_study_file"]
 
 SCHEMA_VERSION = 1
 _TOP_KEYS = ("schema", "name", "worlds", "controllers", "paths", "seed", "users", "sweep",
-             "hull_check", "authors_antiparallel")
+             "hull_check", "authors_antiparallel", "rng", "arithmetic")
 _SWEEP_KEYS = ("room_size_m", "path_model", "reset")
 _SIZE = Param(name="room_size_m", default=10.0, kind=float, low=0.0, low_open=True, high=1e4,
               unit="m", cite="docs/model.md#sweeps", doc="the physical room's longer side")
@@ -54,6 +56,10 @@ _USERS = Param(name="users", default=1, kind=int, low=1, high=MAX_USERS,
                 cite="docs/model.md#users", doc="users sharing the physical room")
 _HULL = Param(name="hull_check", default=False, kind=bool, cite="docs/model.md#authors",
               doc="force the whole-body rules also in worlds that choose the authors'")
+_RNG = Param(name="rng", default="numpy", kind=str, choices=PATH_RNGS, cite="docs/model.md#c-rand",
+             doc="force the random stream of the waypoint worlds' paths")
+_ARITHMETIC = Param(name="arithmetic", default="float64", kind=str, choices=ARITHMETIC_MODES,
+                    cite="docs/model.md#arithmetic", doc="force simulation.arithmetic")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -209,11 +215,14 @@ def loads_study(text: str | bytes, *, source: str | os.PathLike | None = None,
                                      else "users")))
         if not users or len(set(users)) < len(users):
             r.fail(unode, "users", f"expected distinct numbers of users, got {users}")
+    rng = r.param(_RNG, top["rng"][1], "rng") if "rng" in top else None
+    arith = r.param(_ARITHMETIC, top["arithmetic"][1], "arithmetic") if "arithmetic" in top else None
     sweep: list[tuple[str, tuple]] = []
     if "sweep" in top:
         specs, sweep = _sweep(r, top["sweep"][1], specs)
     study = Study(worlds=tuple(worlds), controllers=tuple(specs), paths=int(paths),
-                  seed=int(seed), options=SimOptions(antiparallel_fix=not flag, hull_check=hull),
+                  seed=int(seed), options=SimOptions(antiparallel_fix=not flag, hull_check=hull,
+                                                     rng=rng, arithmetic=arith),
                   users=tuple(users), sweep=tuple(sweep))
     return StudyFile(name=name, study=study, source=src or "<study>")
 

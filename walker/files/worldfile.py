@@ -20,10 +20,12 @@ are in :mod:`walker.files.yamlfile`.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import stat
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
@@ -34,6 +36,7 @@ from shapely.geometry import Polygon
 
 from walker.defaults import (
     MOVING_OBSTACLE_SIDES,
+    OPENRDW_PATH_PARAMS,
     PATH_MODEL_PARAMS,
     SIMULATION_PARAMS,
     USER_PARAMS,
@@ -43,6 +46,7 @@ from walker.files.worldcheck import MAX_CSV_BYTES as MAX_CSV_BYTES  # re-exporte
 from walker.files.worldcheck import (
     MAX_TRAJECTORY_FRAMES,
     GeometryReader,
+    _read_xyt,
     read_xy_csv,
     sample_polyline,
 )
@@ -51,6 +55,7 @@ from walker.files.yamlfile import (
     MAX_FILE_BYTES,
     MAX_NODES,
     Node,
+    Reader,
     decode,
     describe,
     parse_tree,
@@ -76,6 +81,10 @@ __all__ = [
     "loads_world",
     "bundled_world",
     "bundled_worlds",
+    "load_environment",
+    "is_environment_file",
+    "included_files",
+    "read_environment_tree",
     "read_xy_csv",
     "SCHEMA_VERSION",
     "MAX_FILE_BYTES",
@@ -125,11 +134,137 @@ _PATH_MODEL = Param(name="model", default="waypoints", kind=str, choices=tuple(P
 _TOP_KEYS = ("schema", "name", "description", "physical", "virtual", "user", "path",
              "simulation", "controllers", "resets")
 _ENV_KEYS = ("boundary", "obstacles", "moving_obstacles", "center")
+_ENV_FILE_KEYS = ("schema", "name", "description", "environment")
+MAX_INCLUDE_DEPTH = 8
+_CHECK = "<check of "  # the source name of load_environment's one-environment world
+"""Most environment files one ``include`` may chain through (a file that includes a file ...)."""
+
+
+@dataclass(frozen=True, slots=True)
+class _Included:
+    """Where a node of an included environment file was written."""
+
+    src: str  # the environment file
+    base_dir: Path  # its folder (relative trajectory files resolve against it)
+    via: str  # "FILE:LINE KEY.include" of the include that brought it in
+    role: str  # "physical" or "virtual": the key path prefix it stands for in the world
 
 
 # --- the schema ----------------------------------------------------------------------------------
 class WorldReader(GeometryReader):
     """The world-file schema: one method per section, each returning a typed spec."""
+
+    def __init__(self, src: str | None, base_dir: Path | None) -> None:
+        super().__init__(src, base_dir)
+        self._included: dict[int, _Included] = {}  # id(node) -> where it was written
+        self._trees: list[Node] = []  # the included trees (their ids must stay unique)
+        self.includes: list[Path] = []
+        """The environment files this world includes, in the order they were read."""
+
+    # --- environment files (docs/world-format.md#environment-files) -----------------------------
+    def fail(self, node: Node | None, key: str | None, reason: str):
+        inc = None if node is None else self._included.get(id(node))
+        if inc is None:
+            return super().fail(node, key, reason)
+        if key and (key == inc.role or key.startswith((inc.role + ".", inc.role + "["))):
+            key = "environment" + key[len(inc.role):]
+        raise WorldError(reason if len(reason) > 400 or not inc.via
+                         else f"{reason} (included by {inc.via})",
+                         path=inc.src, line=node.line, key=key) from None
+
+    def origin(self, node: Node, key: str) -> str:
+        inc = self._included.get(id(node))
+        return super().origin(node, key) if inc is None else f"{inc.src}:{node.line} {key}"
+
+    def path_file(self, node: Node, key: str, what: str):
+        inc = self._included.get(id(node))
+        if inc is None:
+            return super().path_file(node, key, what)
+        saved, self.base_dir = self.base_dir, inc.base_dir  # relative to the included file
+        try:
+            return super().path_file(node, key, what)
+        finally:
+            self.base_dir = saved
+
+    def _where(self, node: Node, key: str) -> tuple[str, Path | None, str]:
+        """(file, folder, key path as written there) of a node."""
+        inc = self._included.get(id(node))
+        if inc is None:
+            return self.src or "<world>", self.base_dir, key
+        written = "environment" + key[len(inc.role):] if key.startswith(inc.role) else key
+        return inc.src, inc.base_dir, written
+
+    def resolve_include(self, node: Node, key: str, chain: tuple[Path, ...] = ()) -> Node:
+        """The environment mapping at ``node`` with its ``include:`` replaced by the included
+        file's ``environment`` mapping; keys written beside ``include`` replace the included ones.
+        """
+        if node.kind != "map" or "include" not in node.keys:
+            return node
+        m = self.mapping(node, key, (*_ENV_KEYS, "include"))
+        inode = m["include"][1]
+        ikey = f"{key}.include"
+        src, base, written = self._where(inode, ikey)
+        rel = self.string(inode, ikey, "an environment file name")
+        p = Path(rel)
+        if not p.is_absolute():
+            if base is None:
+                self.fail(inode, ikey, f"relative path {show(rel)} needs a base directory; use "
+                          "load_world(path) or loads_world(..., base_dir=...)")
+            p = base / p
+        p = Path(os.path.abspath(p))
+        here = Path(os.path.abspath(src)) if src != "<world>" else None
+        chain = chain or ((here,) if here is not None else ())
+        if p in chain:
+            names = " -> ".join(q.name for q in (*chain[chain.index(p):], p))
+            self.fail(inode, ikey, f"environment file {show(rel)} includes itself ({names}); "
+                      "expected files that do not include each other in a cycle")
+        if len(chain) > MAX_INCLUDE_DEPTH:
+            self.fail(inode, ikey, f"includes are nested more than {MAX_INCLUDE_DEPTH} files deep")
+        try:
+            st = p.stat()
+            kind = stat.S_ISREG(st.st_mode)
+            data = p.read_bytes() if kind and st.st_size <= MAX_FILE_BYTES else b""
+        except (OSError, ValueError) as e:
+            reason = getattr(e, "strerror", None) or str(e)
+            self.fail(inode, ikey, f"cannot read environment file {show(rel)} ({p}): {reason}")
+        if not kind:
+            self.fail(inode, ikey, f"environment file {show(rel)} ({p}) is not a regular file")
+        if st.st_size > MAX_FILE_BYTES:
+            self.fail(inode, ikey, f"environment file {show(rel)} is {st.st_size} bytes; "
+                      f"expected at most {MAX_FILE_BYTES}")
+        self.includes.append(p)
+        self.files_read.append(p)  # a remote worker needs it too (walker.files.bundle)
+        via = "" if src.startswith(_CHECK) else f"{src}:{inode.line} {written}"
+        shown = os.path.relpath(p)
+        shown = str(p) if shown.startswith("..") else shown
+        try:
+            env = read_environment_tree(data, shown)
+        except WorldError as e:
+            if not via:
+                raise
+            raise WorldError(f"{e.reason} (included by {via})", path=e.path, line=e.line,
+                             key=e.key) from None
+        role = key.split(".", 1)[0].split("[", 1)[0]
+        role = next((r.role for r in (self._included.get(id(node)),) if r is not None), role)
+        info = _Included(src=shown, base_dir=p.parent, via=via, role=role)
+        self._trees.append(env)
+        stack = [env]
+        while stack:
+            n = stack.pop()
+            self._included[id(n)] = info
+            if n.items:
+                stack += n.items
+            if n.keys:
+                for kn, vn in n.keys.values():
+                    self._included[id(kn)] = info
+                    stack.append(vn)
+        env = self.resolve_include(env, role, (*chain, p))
+        merged = Node("map", env.line, keys=dict(env.keys))
+        self._included[id(merged)] = info
+        for k, pair in m.items():
+            if k != "include":
+                merged.keys[k] = pair
+        return merged
 
     def world(self, root: Node | None, default_name: str, source: Path | None) -> World:
         if root is None:
@@ -162,15 +297,22 @@ class WorldReader(GeometryReader):
         envs = {}
         for key in ("physical", "virtual"):
             knode, vnode = top[key]
+            vnode = self.resolve_include(vnode, key)
             try:
                 envs[key] = self.environment(knode, vnode, key, user, path.model)
             except shapely.errors.ShapelyError as e:  # pragma: no cover - GEOS robustness
                 self.fail(knode, key, f"geometry error: {e}")
-        if file_pts is not None:
+        pnode = top.get("path", (None, None))[1]
+        if file_pts is not None and file_pts[0] == "replay":
+            self.check_replay(top["virtual"][0], pnode, envs["virtual"][1], user, path, *file_pts[1:])
+        elif file_pts is not None:
             self.check_path_file(envs["virtual"][1], *file_pts)
         if path.model == "waypoints":
-            self.check_leg_room(top["virtual"][0], top.get("path", (None, None))[1],
-                                envs["virtual"][1], user, path)
+            self.check_leg_room(top["virtual"][0], pnode, envs["virtual"][1], user, path)
+            if path.params["rng"] == "c_rand":
+                self.check_c_rand(top["path"][1], envs)
+        if path.model in OPENRDW_PATH_PARAMS:
+            self.check_openrdw_room(top["virtual"][0], pnode, envs["virtual"][1], user, path)
         controllers = MappingProxyType({})
         if "controllers" in top:
             controllers = self.controllers(top["controllers"][1])
@@ -183,6 +325,83 @@ class WorldReader(GeometryReader):
             controllers=controllers, resets=resets, rules=rules, name=name, source=source,
             description=description,
         )
+
+    def check_c_rand(self, node: Node, envs: dict) -> None:
+        """``path.rng: c_rand`` draws the authors' samplers, which know static geometry only."""
+        for key in ("physical", "virtual"):
+            if envs[key][0].moving_obstacles:
+                rnode = self.mapping(node, "path", None)["rng"][1]
+                self.fail(rnode, "path.rng", f"rng 'c_rand' (the authors' C rand() stream) "
+                          f"needs environments without moving obstacles; {key} has "
+                          f"{len(envs[key][0].moving_obstacles)}; use rng: numpy")
+
+    # --- OpenRDW's paths in a bounded virtual room (docs/model.md#openrdw-paths) ---------------
+    def _room_across(self, free, user: UserSpec) -> float:
+        """Upper bound on the width of the virtual regions where the user fits."""
+        room = free.buffer(-user.trigger_distance_m)
+        return max(2.0 * shapely.minimum_bounding_radius(g) for g in getattr(room, "geoms", [room]))
+
+    def _refuse_size(self, vnode, pnode, what: str, across: float, widest: float,
+                     user: UserSpec) -> None:
+        node, key = vnode, "virtual"
+        if pnode is not None and "length_m" in pnode.keys:
+            node, key = pnode.keys["length_m"][1], "path.length_m"
+        self.fail(node, key, f"the {what} is {across:.3g} m across and cannot fit: the virtual "
+                  f"regions where the user fits (at least {user.trigger_distance_m:.2f} m from "
+                  f"every wall and obstacle) are at most {widest:.3g} m across; OpenRDW's paths "
+                  "assume an open virtual space: expected a larger virtual room (e.g. "
+                  "worlds/environments/openrdw-open.yaml) or a shorter path")
+
+    def check_openrdw_room(self, vnode: Node, pnode: Node | None, free, user: UserSpec,
+                           path: PathSpec) -> None:
+        """Refuse a virtual room in which the path's shape fits nowhere (a necessary test: each
+        trial still checks the laid path, docs/model.md#openrdw-paths)."""
+        from walker.paths.openrdw import SHAPES, fixed_shape, shape_waypoints
+        from walker.types import Pose
+
+        p = path.params
+        if fixed_shape(path.model):
+            legs, turns = SHAPES[path.model](p, None)
+            pts = shape_waypoints(legs, turns, Pose(x_m=0.0, y_m=0.0, heading_rad=0.0))
+            across = 2.0 * shapely.minimum_bounding_radius(shapely.multipoints(pts))
+            what = f"{path.model.replace('_', ' ')} path ({legs.sum():.0f} m)"
+        else:  # random shapes: at least the shortest leg
+            across = min(p["min_leg_m"], p["length_m"])
+            what = f"shortest leg of the {path.model.replace('_', ' ')} path"
+        widest = self._room_across(free, user)
+        if across > widest + 1e-9:
+            self._refuse_size(vnode, pnode, what, across, widest, user)
+
+    def check_replay(self, vnode: Node, pnode: Node | None, free, user: UserSpec, path: PathSpec,
+                     fnode: Node, xy, t, rows) -> None:
+        """The recorded walk: its frames within bounds, it moves, and it fits the virtual room."""
+        from walker.paths.openrdw import replay_entries
+
+        rel = show(fnode.text)
+        frames = (t[-1] - t[0]) / user.timestep_s
+        if frames > MAX_TRAJECTORY_FRAMES:
+            self.fail(fnode, "path.file", f"recorded walk {rel} lasts {t[-1] - t[0]:g} s: "
+                      f"{frames:.0f} frames of {user.timestep_s:g} s; expected at most "
+                      f"{MAX_TRAJECTORY_FRAMES}")
+        try:
+            entries = replay_entries(xy, t, timestep_s=user.timestep_s,
+                                     pause_speed_mps=path.params["pause_speed_mps"])
+        except ValueError:
+            self.fail(fnode, "path.file", f"recorded walk {rel} never moves faster than "
+                      f"pause_speed_mps = {path.params['pause_speed_mps']:g} m/s; expected a walk")
+        if path.params["placement"] == "recorded":
+            inside = shapely.contains_xy(free, xy[:, 0], xy[:, 1])
+            if not inside.all():
+                i = int(np.argmin(inside))
+                self.fail(fnode, "path.file", f"recorded walk {rel} row {rows[i]}: point "
+                          f"({xy[i, 0]:.6g}, {xy[i, 1]:.6g}) is not in the virtual free space "
+                          "(expected inside virtual.boundary and outside every static obstacle; "
+                          "or placement: start)")
+            return
+        across = 2.0 * shapely.minimum_bounding_radius(shapely.multipoints(entries[:, :2]))
+        widest = self._room_across(free, user)
+        if across > widest + 1e-9:
+            self._refuse_size(vnode, pnode, "recorded walk", across, widest, user)
 
     def simulation(self, node: Node | None) -> SimulationRules:
         """The ``simulation:`` rules; the whole-body check needs the corner normal and the escape
@@ -255,12 +474,32 @@ class WorldReader(GeometryReader):
         for k, (_, vnode) in m.items():
             if k != "model":
                 params[k] = self.param(table[k], vnode, f"path.{k}")
-        if "min_distance_m" in params and params["min_distance_m"] > params["max_distance_m"]:
-            k = "min_distance_m" if "min_distance_m" in m else "max_distance_m"
-            self.fail(m[k][1], f"path.{k}", f"expected min_distance_m <= max_distance_m, got "
-                      f"min_distance_m = {params['min_distance_m']:g} > max_distance_m = "
-                      f"{params['max_distance_m']:g}")
+        for lo, hi in (("min_distance_m", "max_distance_m"), ("min_leg_m", "max_leg_m")):
+            if lo in params and params[lo] > params[hi]:
+                k = lo if lo in m else hi
+                self.fail(m[k][1], f"path.{k}", f"expected {lo} <= {hi}, got {lo} = "
+                          f"{params[lo]:g} > {hi} = {params[hi]:g}")
         file_pts = None
+        if model == "replay":
+            if "file" not in m:
+                self.fail(node, "path", "missing required key 'file' (path model 'replay' reads "
+                          "a recorded walk, x,y,t rows, from a CSV file)")
+            fnode = m["file"][1]
+            rel = self.string(fnode, "path.file", "a file name")
+            resolved = Path(rel)
+            if not resolved.is_absolute():
+                if self.base_dir is None:
+                    self.fail(fnode, "path.file", f"relative path {show(rel)} needs a base "
+                              "directory; use load_world(path) or loads_world(..., base_dir=...)")
+                resolved = self.base_dir / resolved
+            resolved = Path(os.path.abspath(resolved))
+            try:
+                xy, t, rows = _read_xyt(resolved)
+            except ValueError as e:
+                self.fail(fnode, "path.file", f"recorded walk {show(rel)} {e}")
+            self.files_read.append(resolved)  # a remote worker needs it too
+            params["file"] = str(resolved)
+            file_pts = ("replay", fnode, xy, t, rows)
         if model == "file":
             if "file" not in m:
                 self.fail(node, "path", "missing required key 'file' (path model 'file' reads "
@@ -447,6 +686,94 @@ class WorldReader(GeometryReader):
 
 
 
+# --- environment files ---------------------------------------------------------------------------
+def read_environment_tree(data: bytes, src: str) -> Node:
+    """The ``environment`` mapping of an environment file's bytes, its top level checked.
+
+    An environment file is YAML with ``schema: 1``, an optional ``name`` and ``description``, and
+    ``environment:``, a mapping with the keys of a world's ``physical`` or ``virtual``
+    (docs/world-format.md#environment-files). The mapping's own keys are checked where it is
+    used, as those of the world's environment.
+    """
+    root = parse_tree(decode(data, src), src)
+    r = Reader(src, None)
+    if root is None:
+        r.fail(None, None, "the file is empty; expected an environment file ('schema: 1' and "
+               "'environment')")
+    if root.kind != "map":
+        r.fail(root, None, "expected a mapping at the top level (schema, environment, ...), got "
+               f"{describe(root)}")
+    top = r.mapping(root, "", _ENV_FILE_KEYS)
+    if "schema" not in top:
+        r.fail(root, None, f"missing required key 'schema' (expected 'schema: {SCHEMA_VERSION}')")
+    snode = top["schema"][1]
+    v = r.scalar(snode, "schema") if snode.kind == "scalar" else None
+    if v != SCHEMA_VERSION or isinstance(v, bool):
+        got = describe(snode) if v is None or isinstance(v, bool) else show(v)
+        r.fail(snode, "schema", f"unsupported schema version {got}; expected {SCHEMA_VERSION} "
+               "(the only version this walker reads)")
+    r.mapping(root, "", _ENV_FILE_KEYS, required=("environment",))
+    for k in ("name", "description"):
+        if k in top:
+            r.string(top[k][1], k, empty=k == "description")
+    env = top["environment"][1]
+    if env.kind != "map":
+        r.fail(env, "environment", f"expected a mapping (boundary, obstacles, moving_obstacles, "
+               f"center, include), got {describe(env)}")
+    return env
+
+
+def load_environment(source: str | os.PathLike):
+    """Load and check an environment file as the physical environment of a world.
+
+    Returns a :class:`walker.world.Environment`; raises :class:`~walker.errors.WorldError` (naming
+    the environment file, the line and the key) for anything wrong with it. The virtual side of the
+    check is a 10 × 10 m empty room, so the environment must fit the default user.
+    """
+    p = Path(os.path.abspath(source))
+    text = (f"schema: 1\nphysical: {{include: {json.dumps(str(p))}}}\n"
+            "virtual: {boundary: [[0, 0], [10, 0], [10, 10], [0, 10]]}\n")
+    return loads_world(text, source=f"{_CHECK}{p.name}>", base_dir=p.parent).physical
+
+
+def is_environment_file(path: str | os.PathLike) -> bool:
+    """Is ``path`` an environment file (a YAML mapping with an ``environment`` key, no ``physical``)?"""
+    try:
+        p = Path(path)
+        if not p.is_file() or p.stat().st_size > MAX_FILE_BYTES:
+            return False
+        root = parse_tree(decode(p.read_bytes(), str(p)), str(p))
+    except (OSError, ValueError):
+        return False
+    return root is not None and root.kind == "map" and "environment" in root.keys \
+        and "physical" not in root.keys
+
+
+def included_files(path: str | os.PathLike) -> list[Path]:
+    """The environment files a world file includes, directly or through other environment
+    files, in reading order (for a study's manifest). Files that cannot be read or parsed end the
+    search quietly: loading the world reports them."""
+    found: list[Path] = []
+
+    def visit(p: Path, keys: tuple[str, ...], depth: int) -> None:
+        try:
+            root = parse_tree(decode(p.read_bytes(), str(p)), str(p))
+        except (OSError, ValueError):
+            return
+        for k in keys:
+            node = root.keys.get(k) if root is not None and root.kind == "map" else None
+            inc = node[1].keys.get("include") if node and node[1].kind == "map" else None
+            if inc is None or inc[1].kind != "scalar" or depth > MAX_INCLUDE_DEPTH:
+                continue
+            q = Path(os.path.abspath(p.parent / inc[1].text))
+            if q not in found:
+                found.append(q)
+                visit(q, ("environment",), depth + 1)
+
+    visit(Path(os.path.abspath(path)), ("physical", "virtual"), 0)
+    return found
+
+
 # --- public API ----------------------------------------------------------------------------------
 def loads_world(text: str | bytes, *, source: str | os.PathLike | None = None,
                 base_dir: str | os.PathLike | None = None) -> World:
@@ -548,12 +875,17 @@ def _read_world_file(source: str | os.PathLike) -> tuple[World, WorldReader]:
 
 
 def bundled_worlds() -> dict[str, Path]:
-    """The world files that ship with walker (package data of ``walker.worlds``), by name."""
+    """The world files that ship with walker (package data of ``walker.worlds``), by name:
+    ``exp1`` …, and OpenRDW's rooms as ``rooms/openrdw-L-1`` … (docs/model.md#openrdw-rooms)."""
     from importlib.resources import files
 
     folder = files("walker.worlds")
-    return {p.name.removesuffix(".yaml"): Path(str(p)) for p in sorted(
-        folder.iterdir(), key=lambda q: q.name) if p.name.endswith(".yaml")}
+    out = {}
+    for prefix, sub in (("", folder), ("rooms/", folder / "rooms")):
+        if sub.is_dir():
+            out |= {prefix + p.name.removesuffix(".yaml"): Path(str(p)) for p in sorted(
+                sub.iterdir(), key=lambda q: q.name) if p.name.endswith(".yaml")}
+    return out
 
 
 def bundled_world(name: str) -> Path:

@@ -109,10 +109,14 @@ class Study:
                 for combo in itertools.product(*(v for _, v in self.sweep))]
 
     def manifest(self) -> dict:
-        """Identity of the study, stored in the output folder to refuse mixing studies."""
-        return {
+        """Identity of the study, stored in the output folder to refuse mixing studies.
+
+        A forced path stream or arithmetic (``SimOptions.rng`` / ``arithmetic``) is recorded
+        when given, so that folders of studies without them keep their manifest.
+        """
+        m = {
             # by name and content, not by absolute path: a moved output folder still resumes
-            "worlds": [{"file": Path(w).name, "sha256": _sha256(w)} for w in self.worlds],
+            "worlds": [_world_identity(w) for w in self.worlds],
             "controllers": [c.label for c in self.controllers],
             "seed": self.seed,
             "antiparallel_fix": self.options.antiparallel_fix,
@@ -120,10 +124,27 @@ class Study:
             "users": list(self.users),
             "sweep": {k: list(v) for k, v in self.sweep},
         }
+        for key in ("rng", "arithmetic"):
+            value = getattr(self.options, key)
+            if value is not None:
+                m[key] = value
+        return m
 
 
 def _sha256(path: str) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _world_identity(path: str) -> dict:
+    """A world file by name and content, with the environment files it includes (a changed
+    room changes the study; docs/world-format.md#environment-files)."""
+    from walker.files.worldfile import included_files
+
+    out: dict = {"file": Path(path).name, "sha256": _sha256(path)}
+    inc = [q for q in included_files(path) if q.is_file()]
+    if inc:
+        out["includes"] = [{"file": q.name, "sha256": _sha256(str(q))} for q in inc]
+    return out
 
 
 # --- work units --------------------------------------------------------------------------------
@@ -275,7 +296,7 @@ def _check_manifest(out: Path, study: Study) -> None:
         except (OSError, ValueError) as e:
             raise ConfigError(f"{path}: unreadable study manifest ({e})") from None
         if old != manifest:
-            diff = [k for k in manifest if old.get(k) != manifest[k]]
+            diff = [k for k in {**old, **manifest} if old.get(k) != manifest.get(k)]
             raise ConfigError(
                 f"{out}: holds results of a different study (differs in: {', '.join(diff)}); "
                 "use another --out folder"

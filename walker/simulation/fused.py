@@ -145,6 +145,9 @@ class FrameConstants(NamedTuple):
     """Rules, user and physical-environment constants of a simulation."""
 
     dt: float
+    authors: bool
+    """``simulation.arithmetic: authors`` (docs/model.md#arithmetic)."""
+    authors_double_cos: bool
     max_still: int
     walk_after: int
     body: bool
@@ -201,14 +204,16 @@ def _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c):
     for b in range(s.live.shape[0]):
         s.first[b] = s.frames[b] == 0
     prepare_frame(s.live, s.mode, s.reset_timer, s.post_dyn, s.cursor, s.n_entries, entries,
-                  s.q_pos, s.q_len, s.queue, s.prev, s.entry, s.delta, s.decide, s.from_path)
+                  s.q_pos, s.q_len, s.queue, s.prev, s.entry, s.delta, s.decide, s.from_path,
+                  c.authors)
     if pm.k:
         _move(s, pm, p_tracks, c)
     if vm.k:
         _move(s, vm, v_tracks, c)
     compiled_decide(cstate)
     apply_motion(s.live, s.decide, s.delta, s.entry, s.g_rot, s.g_trans, s.g_curv, s.reset_gain,
-                 s.reset_turn, s.phys, s.virt, s.old_phys, s.old_virt, c.dt)
+                 s.reset_turn, s.phys, s.virt, s.old_phys, s.old_virt, c.dt, c.authors,
+                 c.authors_double_cos)
     if c.users > 1:
         _place_others(s, pm, c, True)
 

@@ -15,10 +15,13 @@ state).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,9 +34,11 @@ from walker.defaults import (
     POST_DYNAMIC_RESET_FRAMES,
     VIRTUAL_PAUSE_EXTRA_FRAMES,
 )
+from walker.errors import ConfigError
 from walker.geometry import nearest_object
+from walker.geometry.float32 import turn_step_f32
 from walker.observation import EnvView, Observation, readonly_view
-from walker.paths import TrialPath, generate_group, generate_trial
+from walker.paths import TrialPath, generate_group, generate_trial, path_rng
 from walker.resets.base import ResetPolicy
 from walker.resets.escape import escape_directions, escape_lookahead_m, escape_margin_rad
 from walker.simulation import frame as K
@@ -149,13 +154,45 @@ class SimOptions:
     """Run frames in the fused compiled loop (:mod:`walker.simulation.fused`) when the controller
     offers a compiled decision and nothing is traced; ``False`` runs :meth:`BatchSimulation.step`
     frame by frame. The results are the same either way."""
+    rng: str | None = None
+    """Force the random stream of ``waypoints`` paths (``path.rng``: ``"numpy"`` or
+    ``"c_rand"``, docs/model.md#c-rand); ``None`` keeps the world's. Other path models have no
+    such choice and are left alone (:func:`walker.paths.check_rng` tells whether a world can)."""
+    arithmetic: str | None = None
+    """Force ``simulation.arithmetic`` (``"float64"`` or ``"authors"``,
+    docs/model.md#arithmetic); ``None`` keeps the world's."""
+
+    def __post_init__(self) -> None:
+        from walker.defaults import ARITHMETIC_MODES, PATH_RNGS
+
+        if self.rng is not None and self.rng not in PATH_RNGS:
+            raise ValueError(f"rng must be one of {PATH_RNGS} or None, got {self.rng!r}")
+        if self.arithmetic is not None and self.arithmetic not in ARITHMETIC_MODES:
+            raise ValueError(f"arithmetic must be one of {ARITHMETIC_MODES} or None, "
+                             f"got {self.arithmetic!r}")
 
     def rules_for(self, world: World) -> SimulationRules:
         """The rules a trial of ``world`` runs under (the world's, unless forced here)."""
+        rules = world.rules
         if self.hull_check:
-            return dataclasses.replace(world.rules, contact="body", facing_normal="corner",
-                                       reset_escape=True)
-        return world.rules
+            rules = dataclasses.replace(rules, contact="body", facing_normal="corner",
+                                        reset_escape=True)
+        if self.arithmetic is not None and rules.arithmetic != self.arithmetic:
+            rules = dataclasses.replace(rules, arithmetic=self.arithmetic)
+        return rules
+
+    def world_for(self, world: World) -> World:
+        """``world`` as its trials run: :meth:`rules_for` and a forced ``rng`` applied (the same
+        object when nothing is forced)."""
+        rules = self.rules_for(world)
+        path = world.path
+        if (self.rng is not None and path.model == "waypoints"
+                and path.params.get("rng") != self.rng):
+            path = dataclasses.replace(path, params=MappingProxyType({**path.params,
+                                                                      "rng": self.rng}))
+        if rules is world.rules and path is world.path:
+            return world
+        return dataclasses.replace(world, rules=rules, path=path)
 
 
 class _Moving:
@@ -214,7 +251,8 @@ class BatchSimulation:
     ----------
     world : World
         Its rules (:attr:`World.rules`, possibly forced by ``options``) govern contact, resets and
-        moving obstacles; controllers and policies are bound to the world with those rules.
+        moving obstacles; controllers and policies are bound to the world with those rules, and
+        paths are drawn from it (``options.rng`` applied, :meth:`SimOptions.world_for`).
     controller : BaseController
         Bound to this batch by the simulation (``bind`` then ``start_trial`` per trial).
     policy : ResetPolicy
@@ -239,7 +277,11 @@ class BatchSimulation:
             raise ValueError(f"n_slots must be >= 1, got {n_slots}")
         self.options = options or SimOptions()
         users = self.options.users or world.user.count
-        rules = self.options.rules_for(world)
+        world = self.options.world_for(world)
+        rules = world.rules
+        if users > 1 and path_rng(world) == "c_rand":
+            raise ConfigError("rng 'c_rand' draws the paths of one user (the authors' simulator "
+                              f"has one); got {users} users")
         if rules != world.rules:
             world = dataclasses.replace(world, rules=rules)
         if users != world.user.count:
@@ -258,6 +300,10 @@ class BatchSimulation:
         user = world.user
         self.dt = user.timestep_s
         self.n_turn = user.reset_frames
+        # simulation.arithmetic: authors: the reset turn in the authors' float32 (frame.start_resets)
+        self._authors_turn_step = float(turn_step_f32(user.turn_speed_rad_per_s, user.timestep_s))
+        # ... and the pose update's cos of the authors' build of this controller
+        self._authors_double_cos = getattr(controller, "authors_pose_cos", "double") == "double"
         controller.bind(world, B)
         policy.bind(world, B)
         # the body's contact with physical geometry is measured exactly in walker.simulation.frame; pymunk's
@@ -326,6 +372,7 @@ class BatchSimulation:
         self.first = z(B, dtype=np.bool_)
         self.generation_time_s = 0.0
         """Wall time spent generating paths (excluded from frame-rate benchmarks)."""
+        self._carry = None  # the previous trial's controller memory (controllers that carry it)
         self._traces: list[list[np.ndarray]] = [[] for _ in range(B)]
         self._mtraces: list[dict[str, list[np.ndarray]]] = [{} for _ in range(B)]
         self.obs = Observation(
@@ -373,7 +420,9 @@ class BatchSimulation:
 
         env, user, rules = self.world.physical, self.world.user, self.rules
         consts = F.FrameConstants(
-            dt=float(self.dt), max_still=int(self._max_still), walk_after=int(self._walk_after),
+            dt=float(self.dt), authors=bool(self.rules.authors_arithmetic),
+            authors_double_cos=bool(self._authors_double_cos), max_still=int(self._max_still),
+            walk_after=int(self._walk_after),
             body=bool(rules.body), corner_normal=bool(rules.corner_normal),
             radius_m=float(user.radius_m), trigger_m=float(user.trigger_distance_m),
             cx=float(self._center[0]), cy=float(self._center[1]), park_x=float(self.park[0]),
@@ -446,8 +495,12 @@ class BatchSimulation:
             self.acc[b, lo], self.acc[b, hi] = np.inf, -np.inf
         self.last_reset_xy[b] = np.nan
         ps, vs = trial.physical_start, trial.virtual_start
-        self.phys[b] = (ps.x_m, ps.y_m, math.remainder(ps.heading_rad, 2 * math.pi))
-        self.virt[b] = (vs.x_m, vs.y_m, math.remainder(vs.heading_rad, 2 * math.pi))
+        if self.rules.authors_arithmetic:  # the authors keep their float32 headings unwrapped
+            self.phys[b] = [float(np.float32(v)) for v in (ps.x_m, ps.y_m, ps.heading_rad)]
+            self.virt[b] = [float(np.float32(v)) for v in (vs.x_m, vs.y_m, vs.heading_rad)]
+        else:
+            self.phys[b] = (ps.x_m, ps.y_m, math.remainder(ps.heading_rad, 2 * math.pi))
+            self.virt[b] = (vs.x_m, vs.y_m, math.remainder(vs.heading_rad, 2 * math.pi))
         self.prev[b] = (vs.x_m, vs.y_m, vs.heading_rad)
         for a in (self.cursor, self.q_pos, self.q_len, self.mode, self.reset_timer, self.post_dyn,
                   self.frames, self.reset_frames, self.resets, self.undone, self.vcontacts,
@@ -466,6 +519,8 @@ class BatchSimulation:
         self._traces[b] = []
         self._mtraces[b] = {"physical": [], "virtual": []}
         self.controller.start_trial(b)
+        if self._carry is not None and getattr(self.controller, "carries_memory", False):
+            self.controller.restore_memory(b, self._carry)
         self.policy.start_trial(b)
         self.live[b] = True
 
@@ -527,18 +582,36 @@ class BatchSimulation:
 
     def run(self, path_indices: Iterable[int]) -> Iterator[TrialResult]:
         """Simulate trials ``path_indices`` (paths generated from the seed); yield each result
-        (one per user of a trial, in user order) as soon as its trial is done."""
+        (one per user of a trial, in user order) as soon as its trial is done.
+
+        A controller whose memory passes from one path to the next (``carries_memory``, e.g.
+        ARC's ``memory="run"``) makes the run one chain: path k is walked after paths 0..k−1,
+        in one slot, starting from path k−1's memory. The chain is kept per process
+        (:func:`_chain_results`), so any set of paths, in any order, in any process, gives the
+        results of the serial run.
+        """
+        indices = [int(i) for i in path_indices]
+        if getattr(self.controller, "carries_memory", False):
+            return iter(_chain_results(self, indices))
         if self.users == 1:
-            return self.run_trials(generate_trial(self.world, self.seed, int(i))
-                                   for i in path_indices)
-        return self.run_trials(generate_group(self.world, self.seed, int(i), self.users)
-                               for i in path_indices)
+            return self.run_trials(generate_trial(self.world, self.seed, i) for i in indices)
+        return self.run_trials(generate_group(self.world, self.seed, i, self.users)
+                               for i in indices)
 
     def run_trials(self, trials: Iterable[TrialPath | Sequence[TrialPath]]
                    ) -> Iterator[TrialResult]:
         """Simulate the given trials (e.g. hand-made or pre-recorded paths): a TrialPath each,
         or for several users a sequence of one TrialPath per user. Yield each result as soon as
-        its trial is done; trials are taken from the iterable only when slots free up."""
+        its trial is done; trials are taken from the iterable only when slots free up.
+
+        With a controller that ``carries_memory`` the trials are walked one after the other in
+        the order given (one user, one slot only), each starting from the previous one's memory.
+        """
+        carries = getattr(self.controller, "carries_memory", False)
+        if carries and (self.n_slots != 1 or self.users != 1):
+            raise ValueError(f"controller {self.controller.name!r} carries its memory from one "
+                             "trial to the next: run its trials one user in one slot (run() "
+                             "does)")
         pending = iter(trials)
         n = self.users
         for g in range(self.n_trials):
@@ -551,6 +624,8 @@ class BatchSimulation:
             finished = np.flatnonzero(self.done & self.live)
             for b in finished:
                 self._waiting[b] = self._result(b)
+                if carries:
+                    self._carry = self.controller.memory(b)
                 self.live[b] = False
             for g in sorted({int(b) // n for b in finished}):
                 slots = range(g * n, (g + 1) * n)
@@ -601,7 +676,8 @@ class BatchSimulation:
         self.first[:] = self.frames == 0
         K.prepare_frame(self.live, self.mode, self.reset_timer, self.post_dyn, self.cursor,
                         self.n_entries, self.entries, self.q_pos, self.q_len, self.queue,
-                        self.prev, self.entry, self.delta, self.decide, self.from_path)
+                        self.prev, self.entry, self.delta, self.decide, self.from_path,
+                        self.rules.authors_arithmetic)
         for m in (pm, vm):
             if m.k:
                 K.advance_moving(self.live, self.from_path, self.cursor, m.tracks, m.track_len,
@@ -614,7 +690,7 @@ class BatchSimulation:
         K.apply_motion(self.live, self.decide, self.delta, self.entry, gains.rotation,
                        gains.translation, gains.curvature_rad_per_s, self.reset_gain,
                        self.reset_turn, self.phys, self.virt, self.old_phys, self.old_virt,
-                       self.dt)
+                       self.dt, self.rules.authors_arithmetic, self._authors_double_cos)
         if self.users > 1:  # the others' bodies move with them (lockstep: one frame for all)
             self._place_users(self.live, set_old=True)
         self.phys_space.step(self.old_phys[:, :2], self.phys[:, :2], self.dt,
@@ -702,6 +778,7 @@ class BatchSimulation:
             self.options.antiparallel_fix, self.post_dyn, POST_DYNAMIC_RESET_FRAMES, dyn,
             self.vm.pause, VIRTUAL_PAUSE_EXTRA_FRAMES, self.pm.pause, PHYSICAL_PAUSE_EXTRA_FRAMES,
             self.pm.cool, self.stall,
+            *((self.prev, self._authors_turn_step) if self.rules.authors_arithmetic else ()),
         )
 
     def _escape(self, slots: np.ndarray, dirs: np.ndarray, *, walk_only: bool) -> None:
@@ -732,3 +809,72 @@ class BatchSimulation:
             for name, m in (("physical", self.pm), ("virtual", self.vm)):
                 if m.k:
                     self._mtraces[b][name].append(m.centres[b].copy())
+
+
+# --- runs walked as one chain (controllers whose memory passes from path to path) -------------
+@dataclass(slots=True)
+class _Chain:
+    results: list[TrialResult]
+    memory: object = None
+    """The controller's memory after ``results[-1]``."""
+
+
+_CHAINS: OrderedDict[tuple, _Chain] = OrderedDict()
+_MAX_CHAINS = 8
+
+
+def _world_fingerprint(world: World) -> str:
+    """A digest of everything a trial of ``world`` depends on."""
+    h = hashlib.sha256()
+    for env in (world.physical, world.virtual):
+        for ring in (env.boundary, *env.obstacles):
+            h.update(np.ascontiguousarray(ring, dtype=np.float64).tobytes())
+            h.update(b"|")
+        for m in env.moving_obstacles:
+            h.update(repr((m.radius_m, m.sides, m.motion, m.loop)).encode())
+            if m.trajectory is not None:
+                h.update(np.ascontiguousarray(m.trajectory, dtype=np.float64).tobytes())
+        h.update(b"#")
+    h.update(repr((world.user, world.path.model, sorted(world.path.params.items()),
+                   world.rules, world.physical.center)).encode())
+    return h.hexdigest()
+
+
+def _plugin_key(obj) -> tuple:
+    return (type(obj).__module__, type(obj).__qualname__,
+            tuple(sorted((k, repr(v)) for k, v in obj.params.items())))
+
+
+def _chain_results(sim: BatchSimulation, indices: list[int]) -> list[TrialResult]:
+    """Results of paths ``indices`` of ``sim``'s run walked as one chain (path 0, 1, 2, ... in one
+    slot, each from the previous one's controller memory), extending the process's cached chain
+    as far as needed. Traced runs are not cached (their traces are kept for ``indices`` only)."""
+    if not indices:
+        return []
+    trace = sim.options.trace
+    key = None if trace else (_world_fingerprint(sim.world), _plugin_key(sim.controller),
+                              _plugin_key(sim.policy), sim.seed, sim.options)
+    chain = _CHAINS.get(key) if key is not None else None
+    if chain is None:
+        chain = _Chain(results=[])
+    need = max(indices)
+    if len(chain.results) <= need:
+        ctrl = type(sim.controller)(**dict(sim.controller.params))
+        policy = type(sim.policy)(**dict(sim.policy.params))
+        one = BatchSimulation(sim.world, ctrl, policy, seed=sim.seed, n_slots=1,
+                              options=sim.options)
+        one._carry = chain.memory
+        wanted = set(indices)
+        start = len(chain.results)
+        for r in one.run_trials(generate_trial(sim.world, sim.seed, k)
+                                for k in range(start, need + 1)):
+            if trace and r.path not in wanted:
+                r = dataclasses.replace(r, trace=None, moving_trace=None)
+            chain.results.append(r)
+        chain.memory = one._carry
+    if key is not None:
+        _CHAINS[key] = chain
+        _CHAINS.move_to_end(key)
+        while len(_CHAINS) > _MAX_CHAINS:
+            _CHAINS.popitem(last=False)
+    return [chain.results[i] for i in indices]
