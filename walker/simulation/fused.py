@@ -1,4 +1,4 @@
-"""The fused frame loop: many frames per call into compiled code (docs/model.md#frame-loop).
+"""The fused frame loop: many frames per call into compiled code (docs/model.md#fused-loop).
 
 :meth:`walker.simulation.sim.BatchSimulation.step` runs one frame as a sequence of compiled kernel
 calls from Python. :func:`run_frames` runs the same kernels of :mod:`walker.simulation.frame`, in
