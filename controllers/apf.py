@@ -23,8 +23,10 @@ Combine it with ``gradient="analytic"`` for OpenRDW's direction.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
 from walker.defaults import (
@@ -35,7 +37,7 @@ from walker.defaults import (
 )
 from walker.geometry import signed_angle
 from walker.geometry.potential import CANDIDATE_STEP_M, GRADIENT_MODES, MOVING_MODES, FieldLayout, descent_at
-from walker.observation import Gains, Observation
+from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.world import World
 
@@ -127,6 +129,21 @@ def _apf_kernel(decide, phys, delta, segs, n_segs, ring_xy, ring_off, n_rings, o
                 g_curv[b] = (-kappa if right else kappa) / dt
 
 
+class APFState(NamedTuple):
+    """:func:`_apf_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
+
+    args: tuple
+
+
+@overload(compiled_decide)
+def _compiled_decide(state):
+    if isinstance(state, types.BaseNamedTuple) and state.instance_class is APFState:
+        def impl(state):
+            _apf_kernel(*state.args)
+        return impl
+    return None
+
+
 class APF(BaseController):
     """Artificial potential field steering (Thomas et al. 2019, the authors' ``apf_grad``).
 
@@ -172,16 +189,21 @@ class APF(BaseController):
         self._dt = world.user.timestep_s
 
     def decide(self, obs: Observation) -> Gains:
+        _apf_kernel(*self.compiled_state(obs).args)
+        return self.gains
+
+    def compiled_state(self, obs: Observation) -> APFState:
+        """:func:`_apf_kernel`'s arguments over ``obs`` (see
+        :func:`walker.observation.compiled_decide`)."""
         env = obs.physical
         lay = self._layout
         g = self.gains
         p = self.params
-        _apf_kernel(obs.decide, obs.physical_pose, obs.virtual_delta, env.segs, env.n_segs,
+        return APFState((obs.decide, obs.physical_pose, obs.virtual_delta, env.segs, env.n_segs,
                     env.ring_xy, env.ring_off, env.n_rings, lay.obj_start, lay.obj_kind,
                     lay.first_moving, env.moving_centres, self._moving, self._grad, lay.cand,
                     CANDIDATE_STEP_M, self._iscr, self._fscr, self._gmode,
                     float(p["rotation_toward"]), float(p["rotation_away"]), self._curv,
                     float(p["translation_against"]), self._dt, g.rotation, g.translation,
-                    g.curvature_rad_per_s)
-        return g
+                    g.curvature_rad_per_s))
 

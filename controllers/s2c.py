@@ -10,14 +10,15 @@ the whole batch is one compiled kernel per mode (:func:`s2c_pasumi_kernel`, :fun
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
 from walker.geometry import signed_angle
-from walker.observation import Gains, Observation
+from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.world import CENTER_CHOICES, World
 
@@ -245,6 +246,32 @@ def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot,
         g_curv[b] = curv
 
 
+class S2CPasumiState(NamedTuple):
+    """:func:`s2c_pasumi_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
+
+    args: tuple
+
+
+class S2CRdwtState(NamedTuple):
+    """:func:`s2c_rdwt_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
+
+    args: tuple
+
+
+@overload(compiled_decide)
+def _compiled_decide(state):
+    if isinstance(state, types.BaseNamedTuple):
+        if state.instance_class is S2CPasumiState:
+            def pasumi(state):
+                s2c_pasumi_kernel(*state.args)
+            return pasumi
+        if state.instance_class is S2CRdwtState:
+            def rdwt(state):
+                s2c_rdwt_kernel(*state.args)
+            return rdwt
+    return None
+
+
 class S2C(BaseController):
     """Steer-to-centre, by default exactly as the Williams 2021 authors ran it (docs/model.md#s2c).
 
@@ -435,12 +462,19 @@ class S2C(BaseController):
                 f"controller {self.name!r} is bound to {self.phi_last_rad.shape[0]} slots, "
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
+        state = self.compiled_state(obs)
+        if self._rdwt:
+            s2c_rdwt_kernel(*state.args)
+        else:
+            s2c_pasumi_kernel(*state.args)
+        return self.gains
+
+    def compiled_state(self, obs: Observation) -> S2CRdwtState | S2CPasumiState:
+        """The kernel's arguments over ``obs`` (see :func:`walker.observation.compiled_decide`)."""
         g = self.gains
         if self._rdwt:
-            s2c_rdwt_kernel(obs.decide, obs.physical_pose, obs.virtual_delta, self._prm,
-                            self.phi_last_rad, self.temp_target_on, self.temp_target_xy,
-                            g.rotation, g.translation, g.curvature_rad_per_s)
-        else:
-            s2c_pasumi_kernel(obs.decide, obs.physical_pose, obs.virtual_delta, self._prm,
-                              g.rotation, g.translation, g.curvature_rad_per_s)
-        return g
+            return S2CRdwtState((obs.decide, obs.physical_pose, obs.virtual_delta, self._prm,
+                                 self.phi_last_rad, self.temp_target_on, self.temp_target_xy,
+                                 g.rotation, g.translation, g.curvature_rad_per_s))
+        return S2CPasumiState((obs.decide, obs.physical_pose, obs.virtual_delta, self._prm,
+                               g.rotation, g.translation, g.curvature_rad_per_s))

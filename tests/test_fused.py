@@ -49,7 +49,7 @@ def _same(a, b):
                 assert vx == vy, (k, x["path"], x["user"], vx, vy)
 
 
-@pytest.mark.parametrize("controller", ["vispoly", "arc"])
+@pytest.mark.parametrize("controller", ["vispoly", "arc", "apf", "s2c"])
 @pytest.mark.parametrize("name,slots,users,hull", [
     ("exp1", 1, None, False),
     ("exp1", 3, None, True),
@@ -80,9 +80,17 @@ def test_fused_in_the_authors_arithmetic():
 
 def test_fused_needs_a_compiled_controller_and_no_trace():
     world = with_waypoints(load_world(bundled_world("exp1")), 2)
-    ctrl = make_controller("apf")
+    ctrl = make_controller("messinger_apf")
     sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0, n_slots=1)
-    assert sim._fused is None  # APF decides in Python every frame
+    assert sim._fused is None  # no compiled decision: decide() every frame
+
+    class Tweaked(type(make_controller("arc"))):
+        def decide(self, obs):
+            return super().decide(obs)
+
+    ctrl = Tweaked()
+    sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0, n_slots=1)
+    assert sim._fused is None  # its own decide: the parent's compiled state would bypass it
     ctrl = make_controller("arc")
     sim = BatchSimulation(world, ctrl, make_reset_policy(ctrl.default_reset), seed=0, n_slots=1,
                           options=dataclasses.replace(SimOptions(), trace=True))

@@ -195,6 +195,11 @@ class SimOptions:
         return dataclasses.replace(world, rules=rules, path=path)
 
 
+def _defined_in(cls: type, name: str) -> type | None:
+    """The class of ``cls``'s MRO that defines attribute ``name``."""
+    return next((k for k in cls.__mro__ if name in vars(k)), None)
+
+
 class _Moving:
     """Moving-obstacle state of one environment for all slots."""
 
@@ -397,6 +402,9 @@ class BatchSimulation:
     def _fused_setup(self) -> tuple | None:
         """The arguments of :func:`walker.simulation.fused.run_frames` that never change, or
         ``None`` if the controller has no compiled decision."""
+        cls = type(self.controller)
+        if _defined_in(cls, "decide") is not _defined_in(cls, "compiled_state"):
+            return None  # a subclass decides anew: its compiled state would be its parent's
         cstate = self.controller.compiled_state(self.obs)
         if cstate is None:
             return None
