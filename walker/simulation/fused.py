@@ -29,6 +29,9 @@ seen. The results are the same as ``step``'s, frame for frame (tests/test_fused.
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -272,27 +275,55 @@ def _finish(s, pm, vm, v_tracks, c):
     return False
 
 
-@njit(cache=True)
-def run_frames(cstate, s, entries, pm, p_tracks, vm, v_tracks, c, resume, max_frames):
-    """Run frames of every live slot until an event: ``(code, frames finished)``.
+def _sources_stamp() -> str:
+    """A digest of the sources compiled into :func:`run_frames`: this module, the frame kernels,
+    the observation, the geometry kernels and the bundled controllers.
 
-    ``code`` is :data:`NEED_PHYSICS` (a frame is begun and waits for its contacts; call again
-    with ``resume=True`` once ``touch`` / ``overlap`` hold them), :data:`EVENT` (the last
-    finished frame starts a reset or ends a trial) or :data:`LIMIT`.
-    """
-    n = 0
-    if resume:
-        n += 1
-        if _finish(s, pm, vm, v_tracks, c):
-            return EVENT, n
-    while n < max_frames:
-        _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c)
-        if _needs_physics(s, pm, vm, c):
-            return NEED_PHYSICS, n
-        for b in range(s.live.shape[0]):
-            s.touch[b] = False
-            s.overlap[b] = False
-        n += 1
-        if _finish(s, pm, vm, v_tracks, c):
-            return EVENT, n
-    return LIMIT, n
+    numba's cache of a function is keyed on its own file (and its closure), not on the functions
+    it calls, whose compiled code it contains; without this digest in the closure an edited
+    controller kernel would keep running its old code in the fused loop. Controllers from other
+    packages are not covered: clear ``__pycache__`` after editing one (or set
+    ``NUMBA_CACHE_DIR``)."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    files = [here / "fused.py", here / "frame.py", here.parent / "observation.py"]
+    spec = importlib.util.find_spec("walker.controllers")  # its location, without importing it
+    dirs = [here.parent / "geometry", *(Path(d) for d in (spec.submodule_search_locations or ()))]
+    for d in dirs:
+        files += sorted(d.glob("*.py"))
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _compile_run_frames(stamp: str):
+    @njit(cache=True)
+    def run_frames(cstate, s, entries, pm, p_tracks, vm, v_tracks, c, resume, max_frames):
+        """Run frames of every live slot until an event: ``(code, frames finished)``.
+
+        ``code`` is :data:`NEED_PHYSICS` (a frame is begun and waits for its contacts; call
+        again with ``resume=True`` once ``touch`` / ``overlap`` hold them), :data:`EVENT` (the
+        last finished frame starts a reset or ends a trial) or :data:`LIMIT`.
+        """
+        n = len(stamp) * 0  # the sources' digest is part of the cache key (_sources_stamp)
+        if resume:
+            n += 1
+            if _finish(s, pm, vm, v_tracks, c):
+                return EVENT, n
+        while n < max_frames:
+            _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c)
+            if _needs_physics(s, pm, vm, c):
+                return NEED_PHYSICS, n
+            for b in range(s.live.shape[0]):
+                s.touch[b] = False
+                s.overlap[b] = False
+            n += 1
+            if _finish(s, pm, vm, v_tracks, c):
+                return EVENT, n
+        return LIMIT, n
+
+    return run_frames
+
+
+run_frames = _compile_run_frames(_sources_stamp())
