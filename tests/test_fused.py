@@ -102,3 +102,19 @@ def test_fused_needs_a_compiled_controller_and_no_trace():
 def test_compiled_decide_is_compiled_only():
     with pytest.raises(NotImplementedError):
         compiled_decide(None)
+
+
+@pytest.mark.parametrize("controller", ["vispoly", "arc"])
+def test_fused_in_a_big_virtual_world(controller):
+    """A virtual world big enough for the visibility index: the fused loop finds the virtual
+    clearance through the index's grid and still gives the frame-by-frame trials."""
+    from walker.analysis.scaling import scaling_world
+    from walker.defaults import INDEX_MIN_STATIC_EDGES
+
+    exp1 = load_world(bundled_world("exp1"))
+    world = with_waypoints(scaling_world(400, exp1.physical), 6)
+    assert world.virtual.n_static_segs >= INDEX_MIN_STATIC_EDGES
+    kw = dict(paths=2, slots=2)
+    fused = _rows(world, controller, fused=True, **kw)
+    _same(fused, _rows(world, controller, fused=False, **kw))
+    assert sum(r["resets"] for r in fused) > 0

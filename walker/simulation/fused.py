@@ -38,6 +38,7 @@ import numpy as np
 from numba import njit
 
 from walker.geometry import clearance_range
+from walker.geometry.visindex import IndexArrays, index_clearance
 from walker.observation import compiled_decide
 from walker.simulation.frame import (
     advance_moving,
@@ -175,6 +176,11 @@ class FrameConstants(NamedTuple):
     """Virtual edges pymunk's virtual space holds (moving obstacles included)."""
     v_contact_m: float
     """Centre distance below which the body may overlap virtual geometry: radius + margin."""
+    v_index: bool
+    """Find the virtual clearance through the visibility index (a big virtual world:
+    docs/visindex.md#engine)."""
+    v_ix: IndexArrays
+    """The virtual environment's index (a placeholder unless ``v_index``)."""
 
 
 @njit(cache=True, inline="always")
@@ -235,7 +241,11 @@ def _needs_physics(s, pm, vm, c):
                 c.n_segs, c.trigger_m, c.corner_normal):
             s.need_p[b] = True
             need = True
-        if clearance_range(s.virt[b, 0], s.virt[b, 1], vm.segs[b], 0, c.v_n_segs) < c.v_contact_m:
+        if c.v_index:  # a big virtual world: the nearest edge through the index's grid
+            near = index_clearance(s.virt[b, 0], s.virt[b, 1], c.v_ix, vm.segs[b], c.v_n_segs)
+        else:
+            near = clearance_range(s.virt[b, 0], s.virt[b, 1], vm.segs[b], 0, c.v_n_segs)
+        if near < c.v_contact_m:
             s.need_v[b] = True
             need = True
     return need

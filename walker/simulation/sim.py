@@ -37,6 +37,7 @@ from walker.defaults import (
 from walker.errors import ConfigError
 from walker.geometry import nearest_object
 from walker.geometry.float32 import turn_step_f32
+from walker.geometry.visindex import engine_index
 from walker.observation import EnvView, Observation, readonly_view
 from walker.paths import TrialPath, generate_group, generate_trial, path_rng
 from walker.resets.base import ResetPolicy
@@ -427,6 +428,7 @@ class BatchSimulation:
                 ring_static=int(env.ring_off[env.n_static_rings]))
 
         env, user, rules = self.world.physical, self.world.user, self.rules
+        v_index = engine_index(self.world.virtual)
         consts = F.FrameConstants(
             dt=float(self.dt), authors=bool(self.rules.authors_arithmetic),
             authors_double_cos=bool(self._authors_double_cos), max_still=int(self._max_still),
@@ -441,7 +443,8 @@ class BatchSimulation:
             solid_rings=int(self._solid_rings), v_n_segs=int(self.world.virtual.n_segs),
             # one frame's walk as the margin: far more than the rounding between the pose and
             # pymunk's body position
-            v_contact_m=float(user.radius_m + user.step_m))
+            v_contact_m=float(user.radius_m + user.step_m),
+            v_index=bool(v_index.use), v_ix=v_index.arrays)
         return cstate, slots, moving(self.pm), moving(self.vm), consts
 
     def advance(self) -> int:
