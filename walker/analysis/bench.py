@@ -37,6 +37,16 @@ USERS = (1, 2, 4, 8)
 USERS_CONTROLLERS = ("vispoly", "arc")
 """Controllers of the user-frames/s rows."""
 
+AUTHORS_FRAMES_PER_S = {"vispoly": 29_000, "arc": 59_000}
+"""The authors' C++ simulator (github.com/pasumi/pasumi, built -O3, one core, Exp 1, 10
+paths), frames/s measured on walker's 2-core development machine: Vis-Poly 28.4–29.5k, ARC
+55.8–63.0k. The frames/s targets are multiples of these."""
+
+FRAMES_TARGETS = {1: {"vispoly": 45_000, "arc": 90_000},
+                  16: {"vispoly": 150_000, "arc": 300_000}}
+"""frames/s targets by slots in lockstep: one trial alone 1.5× the authors' C++, a batch of 16
+5× it."""
+
 @dataclass(frozen=True, slots=True)
 class BenchRow:
     measure: str
@@ -233,7 +243,7 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
     unknown = wanted - set(ROWS)
     if unknown:
         raise ValueError(f"unknown bench rows {sorted(unknown)}; expected some of {', '.join(ROWS)}")
-    targets = {"vispoly": "≥ 27,000", "arc": "≥ 62,000", "apf": "≥ 62,000", "s2c": "≥ 62,000"}
+    targets = {k: f"≥ {v:,}" for k, v in FRAMES_TARGETS.get(slots, {}).items()}
     exp1 = _world("exp1")
     out = []
     names = controllers or [c for c in ("vispoly", "arc", "apf", "s2c", "none") if c in CONTROLLERS]
@@ -280,7 +290,7 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
     if "paper" in wanted and paper_paths:
         wall = bench_paper(paper_paths)
         out.append(BenchRow(f"walker paper --paths {paper_paths}, 2 workers", wall / 60, "min",
-                            "≤ 10 (100 paths)", f"{wall:.0f} s wall, 4 experiments × 4 "
+                            "≤ 1.5 (100 paths)", f"{wall:.0f} s wall, 4 experiments × 4 "
                                                 "controllers"))
     return out
 
