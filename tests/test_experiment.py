@@ -140,10 +140,19 @@ class _Crashing:
 
         self.sim = BatchSimulation(*args, **kwargs)
 
+    def __getattr__(self, name):
+        return getattr(self.sim, name)
+
     def run(self, paths):
         if 2 in paths:
             os._exit(3)
         return self.sim.run(paths)
+
+    def run_trials(self, trials):
+        trials = list(trials)
+        if any(t.path_index == 2 for t in trials):
+            os._exit(3)
+        return self.sim.run_trials(trials)
 
 
 @pytest.mark.skipif(sys.platform != "linux", reason="needs fork-started workers")
@@ -321,3 +330,22 @@ def test_bad_sweeps_are_one_line(tmp_path, body, message):
     (tmp_path / "w.yaml").write_text((REPO / "worlds" / "empty-square.yaml").read_text())
     with pytest.raises(WorldError, match=message):
         loads_study(text, source="s.yaml", base_dir=tmp_path)
+
+
+def test_controllers_share_a_task_and_each_path_is_generated_once(tmp_path, monkeypatch):
+    import walker.paths
+
+    world = small_world(tmp_path)
+    calls = []
+    real = walker.paths.generate_trial
+    monkeypatch.setattr(walker.paths, "generate_trial",
+                        lambda w, seed, k: calls.append(k) or real(w, seed, k))
+    rows = run_study(study(world, 4, names=("vispoly", "arc", "s2c")), tmp_path / "one",
+                     workers=1, slots=2)
+    assert sorted(calls) == [0, 1, 2, 3]  # not once per controller
+    assert len(rows) == 12 and all(r["status"] == "ok" for r in rows)
+    monkeypatch.setattr(walker.paths, "generate_trial", real)
+    alone = [run_study(study(world, 4, names=(n,)), tmp_path / n, workers=1, slots=2)
+             for n in ("vispoly", "arc", "s2c")]
+    assert comparable(rows) == comparable(sorted((r for a in alone for r in a),
+                                                 key=lambda r: (r["controller"], int(r["path"]))))

@@ -150,10 +150,13 @@ def _world_identity(path: str) -> dict:
 # --- work units --------------------------------------------------------------------------------
 @dataclass(frozen=True, slots=True)
 class _Task:
+    """The same paths of one world walked by one or more controllers: each path is generated
+    once and walked by every controller in turn (ORCA crowds are costly to generate)."""
+
     world_file: str
     """As the study names it (messages only: workers load ``bundle``)."""
     bundle: WorldBundle
-    controller: ControllerSpec
+    controllers: tuple[ControllerSpec, ...]
     seed: int
     paths: tuple[int, ...]
     options: SimOptions
@@ -183,22 +186,43 @@ def _load(source: str | WorldBundle, variant: tuple[tuple[str, object], ...] = (
 
 def _run_task(task: _Task) -> list[TrialResult]:
     """Run one task; a failure becomes failed results (with the reason), never a lost study."""
+    import time
+
+    from walker.paths import generate_group, generate_trial
+
     world = _load(task.bundle, task.variant)
-    try:
-        controller, policy = task.controller.build(world)
-        sim = BatchSimulation(world, controller, policy, seed=task.seed,
-                              n_slots=len(task.paths), options=task.options)
-        results = list(sim.run(task.paths))
-    except SamplingError as e:  # name the world: the sampler knows only its environment
-        raise SamplingError(f"{task.world_file}: {e}") from None
-    except WalkerError:
-        raise
-    except Exception as e:  # noqa: BLE001 - a crashing trial must not kill the study
-        reason = f"error: {type(e).__name__}: {e}".replace("\n", " ")
-        tb = traceback.format_exc(limit=3).replace("\n", " | ")
-        return _failed(world.label, task, f"{reason} [{tb}]")
-    label = task.controller.label
-    return [_relabel(r, label) for r in results]
+    trials, generation_s = [], []
+    out: list[TrialResult] = []
+    for spec in task.controllers:
+        try:
+            controller, policy = spec.build(world)
+            sim = BatchSimulation(world, controller, policy, seed=task.seed,
+                                  n_slots=len(task.paths), options=task.options)
+            users = sim.users
+            if getattr(controller, "carries_memory", False):  # one chain over the run's paths
+                results = list(sim.run(task.paths))
+            else:
+                while len(trials) < len(task.paths):  # generated once, for the first controller
+                    t0 = time.perf_counter()
+                    k = task.paths[len(trials)]
+                    trials.append(generate_trial(world, task.seed, k) if users == 1
+                                  else generate_group(world, task.seed, k, users))
+                    generation_s.append(time.perf_counter() - t0)
+                share = dict(zip(task.paths, generation_s, strict=True))
+                # as if generated for this controller: wall_time_s includes its path's generation
+                results = [dataclasses.replace(r, wall_time_s=r.wall_time_s + share[r.path] / users)
+                           for r in sim.run_trials(trials)]
+        except SamplingError as e:  # name the world: the sampler knows only its environment
+            raise SamplingError(f"{task.world_file}: {e}") from None
+        except WalkerError:
+            raise
+        except Exception as e:  # noqa: BLE001 - a crashing trial must not kill the study
+            reason = f"error: {type(e).__name__}: {e}".replace("\n", " ")
+            tb = traceback.format_exc(limit=3).replace("\n", " | ")
+            out += _failed(world.label, task, spec, f"{reason} [{tb}]")
+            continue
+        out += [_relabel(r, spec.label) for r in results]
+    return out
 
 
 def _relabel(r: TrialResult, label: str) -> TrialResult:
@@ -207,12 +231,12 @@ def _relabel(r: TrialResult, label: str) -> TrialResult:
     return r if r.controller == label else replace(r, controller=label)
 
 
-def _failed(world: str, task: _Task, reason: str) -> list[TrialResult]:
-    """One failed row per user of each of the task's trials, with the reason."""
+def _failed(world: str, task: _Task, spec: ControllerSpec, reason: str) -> list[TrialResult]:
+    """One failed row per user of each of the task's trials for controller ``spec``."""
     nan = float("nan")
     n = task.options.users or 1
     return [TrialResult(
-        world=world, controller=task.controller.label, reset_policy=task.controller.reset or "",
+        world=world, controller=spec.label, reset_policy=spec.reset or "",
         users=n, path=path, user=u, seed=task.seed, resets=-1, virtual_distance_m=nan,
         physical_distance_m=nan, frames=0, reset_frames=0, undone_frames=0,
         virtual_contact_frames=0, collisions=0, collision_frames=0, escaped_resets=0,
@@ -313,7 +337,10 @@ def _key(row: Mapping[str, str]) -> tuple[str, str, int, int, int]:
     return (row["world"], row["controller"], int(row["users"]), int(row["path"]), int(row["user"]))
 
 
-def _tasks(study: Study, done, slots: int) -> list[_Task]:
+def _tasks(study: Study, done, slots: int, *, together: bool = True) -> list[_Task]:
+    """The study's unfinished trials as tasks of at most ``slots`` paths. ``together``: the
+    controllers that still need the same paths share a task (each path generated once);
+    otherwise one task per controller (more, smaller tasks for many workers)."""
     from walker.files.variants import variant_label
 
     tasks = []
@@ -324,13 +351,20 @@ def _tasks(study: Study, done, slots: int) -> list[_Task]:
             label = variant_label(world.label, variant)
             for n in study.users or (world.user.count,):
                 options = dataclasses.replace(study.options, users=n)
+                groups: list[tuple[tuple[int, ...], list[ControllerSpec]]] = []
                 for c in study.controllers:
                     # a trial of n users is done when every user's row is there
-                    todo = [p for p in range(study.paths)
-                            if any((label, c.label, n, p, u) not in done for u in range(n))]
+                    todo = tuple(p for p in range(study.paths)
+                                 if any((label, c.label, n, p, u) not in done for u in range(n)))
+                    same = next((g for g in groups if together and g[0] == todo), None)
+                    if same is not None:
+                        same[1].append(c)
+                    elif todo:
+                        groups.append((todo, [c]))
+                for todo, specs in groups:
                     for i in range(0, len(todo), slots):
-                        tasks.append(_Task(wf, bundle, c, study.seed,
-                                           tuple(todo[i : i + slots]), options, variant))
+                        tasks.append(_Task(wf, bundle, tuple(specs), study.seed,
+                                           todo[i : i + slots], options, variant))
     return tasks
 
 
@@ -351,6 +385,13 @@ def _init_worker() -> None:
             pass
 
 
+def _task_size(task: _Task) -> int:
+    """A task's relative cost for scheduling: trials × controllers × users, ORCA paths (whose
+    crowds are simulated when the path is generated) counted double."""
+    orca = _load(task.bundle, task.variant).path.model == "orca"
+    return len(task.paths) * len(task.controllers) * (task.options.users or 1) * (2 if orca else 1)
+
+
 def _pool(tasks: Sequence[_Task], workers: int) -> Iterator[list[TrialResult]]:
     """Run tasks in worker processes, at most ``workers`` in flight.
 
@@ -359,7 +400,8 @@ def _pool(tasks: Sequence[_Task], workers: int) -> Iterator[list[TrialResult]]:
     their own, so only the one that really kills its worker is recorded as failed, and the rest
     of the study goes on in a new pool.
     """
-    queue = list(tasks)[::-1]
+    # the biggest tasks first, so that no worker is left alone with a big one at the end
+    queue = sorted(tasks, key=_task_size)
     while queue:
         broken: list[_Task] = []  # in flight when the pool broke
         pool_ok = True
@@ -401,7 +443,7 @@ def _isolated(task: _Task) -> list[TrialResult]:
             label = _load(task.world_file, task.variant).label
             reason = ("error: the worker process died while running this task (killed, out of "
                       "memory, or a crash in compiled code)")
-            return _failed(label, task, reason)
+            return [r for spec in task.controllers for r in _failed(label, task, spec, reason)]
 
 
 def _dask(tasks: Sequence[_Task], scheduler: str) -> Iterator[list[TrialResult]]:
@@ -455,9 +497,11 @@ def run_study(
     _check_manifest(out, study)
     results = _ResultsFile(out / TRIALS_FILE)
     try:
-        tasks = _tasks(study, results.done, slots)
-        total = sum(len(t.paths) for t in tasks)
         workers = workers or os.cpu_count() or 1
+        tasks = _tasks(study, results.done, slots)
+        if len(tasks) < 2 * workers or scheduler:  # too few to keep every worker busy
+            tasks = _tasks(study, results.done, slots, together=False)
+        total = sum(len(t.paths) * len(t.controllers) * (t.options.users or 1) for t in tasks)
         if scheduler:
             stream = _dask(tasks, scheduler)
         elif workers == 1 or len(tasks) <= 1:
