@@ -49,7 +49,7 @@ def _same(a, b):
                 assert vx == vy, (k, x["path"], x["user"], vx, vy)
 
 
-@pytest.mark.parametrize("controller", ["vispoly", "arc", "apf", "s2c"])
+@pytest.mark.parametrize("controller", ["vispoly", "arc", "apf", "s2c", "none"])
 @pytest.mark.parametrize("name,slots,users,hull", [
     ("exp1", 1, None, False),
     ("exp1", 3, None, True),
