@@ -24,84 +24,24 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 from pathlib import Path
 
-import numpy as np
-from numba import njit
-
-from walker.analysis.scaling import index_loop, index_ray_loop, legal_points, ray_loop, sweep_loop
-from walker.files.bigworlds import KINDS, big_environment
-from walker.geometry import nearest_object
-from walker.geometry.visibility import max_vertices, visibility_workspace
-from walker.geometry.visindex import (
-    VisibilityIndex,
-    index_nearest_object,
-)
-from walker.world import Environment
+from walker.analysis.scaling import bench_queries
+from walker.files.bigworlds import KINDS
 
 EDGES = (20, 200, 2000, 10000, 20000)
-
-
-@njit
-def _near_loop(pts, segs, seg_obj, n) -> float:
-    total = 0.0
-    for q in range(pts.shape[0]):
-        total += nearest_object(pts[q, 0], pts[q, 1], segs, seg_obj, n)[2]
-    return total
-
-
-@njit
-def _index_near_loop(pts, ix, segs, seg_obj, n) -> float:
-    total = 0.0
-    for q in range(pts.shape[0]):
-        total += index_nearest_object(pts[q, 0], pts[q, 1], ix, segs, seg_obj, n)[2]
-    return total
-
-
 STAT = {"median": statistics.median, "min": min}
-_stat = statistics.median
+TIMED = {"sweep": "sweep_us", "index": "index_us", "ray": "ray_us", "ray idx": "index_ray_us",
+         "near": "near_us", "near idx": "index_near_us"}
 
 
-def _time(fn, args, count: int, repeats: int) -> float:
-    fn(*args)  # compile and warm the caches
-    runs = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn(*args)
-        runs.append((time.perf_counter() - t) / count * 1e6)
-    return _stat(runs)
-
-
-def bench_world(env: Environment, queries: int, repeats: int, rng: np.random.Generator) -> dict:
-    n = ns = env.n_static_segs
-    t = time.perf_counter()
-    index = VisibilityIndex.build(env)
-    build_s = time.perf_counter() - t
-    pts = legal_points(env, queries, rng)
-    th = rng.uniform(0, 2 * np.pi, queries)
-    dirs = np.column_stack([np.cos(th), np.sin(th)])
-    out = np.empty((max_vertices(n, ns), 2))
-    fw, iw = visibility_workspace(n, ns)
-    ws = index.workspace(n)
-    # the sweep costs milliseconds on the big worlds: time it on fewer observers
-    few = max(20, min(queries, int(4e5 / n)))
-    row = {
-        "edges": n, "triangles": index.n_triangles, "build_s": build_s,
-        "sweep": _time(sweep_loop, (pts[:few], env.segs, n, ns, out, fw, iw), few, repeats),
-        "index": _time(index_loop, (pts, index.arrays, env.segs, n, ns, out, ws), queries,
-                       repeats),
-        "ray": _time(ray_loop, (pts[:few * 20], dirs[:few * 20], env.segs, n),
-                     len(pts[:few * 20]), repeats),
-        "ray idx": _time(index_ray_loop, (pts, dirs, index.arrays, env.segs, n), queries,
-                         repeats),
-        "near": _time(_near_loop, (pts[:few * 20], env.segs, env.seg_obj, n), len(pts[:few * 20]),
-                      repeats),
-        "near idx": _time(_index_near_loop, (pts, index.arrays, env.segs, env.seg_obj, n),
-                          queries, repeats),
-    }
-    k = [index.visibility_polygon(env, p).shape[0] for p in pts[:200]]
-    row["vertices"] = float(np.mean(k))
+def bench_world(kind: str, edges: int, queries: int, repeats: int, seed: int, stat) -> dict:
+    """One row of the table: :func:`walker.analysis.scaling.bench_queries` with the nearest-edge
+    columns, by the table's column names."""
+    t = bench_queries(kind, edges, queries=queries, repeats=repeats, seed=seed, stat=stat,
+                      nearest=True)
+    row = {name: getattr(t, field) for name, field in TIMED.items()}
+    row.update(edges=t.edges, triangles=t.triangles, build_s=t.build_s, vertices=t.ring_vertices)
     return row
 
 
@@ -155,25 +95,22 @@ def main() -> None:
     ap.add_argument("--stat", choices=tuple(STAT), default="median",
                     help="statistic over the repeats (min: on a machine shared with other jobs)")
     args = ap.parse_args()
-    global _stat
-    _stat = STAT[args.stat]
     head = (f"{'world':<8}{'edges':>7}{'tris':>7}{'build s':>9}{'verts':>7}{'sweep µs':>11}"
             f"{'index µs':>10}{'speed-up':>9}{'ray µs':>9}{'ray idx':>9}{'near µs':>9}"
             f"{'near idx':>9}")
     print(head)
     rows: dict[str, list[dict]] = {}
-    worlds = [(kind, Environment(big_environment(kind, edges, seed=args.seed)))
-              for kind in KINDS for edges in args.edges]
-    timed = ("sweep", "index", "ray", "ray idx", "near", "near idx")
     for rnd in range(args.rounds):  # rounds spread each world's runs over time (shared machines)
-        for i, (kind, env) in enumerate(worlds):
-            r = bench_world(env, args.queries, args.repeats, np.random.default_rng(args.seed + i))
-            if rnd == 0:
-                rows.setdefault(kind, []).append(r)
-            else:
-                best = rows[kind][args.edges.index(r["edges"])]
-                for name in timed:
-                    best[name] = min(best[name], r[name])
+        for kind in KINDS:
+            for i, edges in enumerate(args.edges):
+                r = bench_world(kind, edges, args.queries, args.repeats, args.seed,
+                                STAT[args.stat])
+                if rnd == 0:
+                    rows.setdefault(kind, []).append(r)
+                else:
+                    best = rows[kind][i]
+                    for name in TIMED:
+                        best[name] = min(best[name], r[name])
     for kind, rs in rows.items():
         for r in rs:
             print(f"{kind:<8}{r['edges']:>7}{r['triangles']:>7}{r['build_s']:>9.2f}"

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,9 +24,14 @@ import numpy as np
 from numba import njit
 
 from walker.files.bigworlds import KINDS, big_environment, world_yaml
-from walker.geometry import is_legal, ray_cast
+from walker.geometry import is_legal, nearest_object, ray_cast
 from walker.geometry.visibility import max_vertices, visibility_kernel_ws, visibility_workspace
-from walker.geometry.visindex import VisibilityIndex, index_ray_cast, index_visibility
+from walker.geometry.visindex import (
+    VisibilityIndex,
+    index_nearest_object,
+    index_ray_cast,
+    index_visibility,
+)
 from walker.world import Environment, World
 
 __all__ = ["SCALING_EDGES", "FRAMES_EDGES", "QueryTiming", "bench_queries", "scaling_world",
@@ -71,6 +76,22 @@ def index_ray_loop(pts, dirs, ix, segs, n) -> float:
     return total
 
 
+@njit
+def near_loop(pts, segs, seg_obj, n) -> float:
+    total = 0.0
+    for q in range(pts.shape[0]):
+        total += nearest_object(pts[q, 0], pts[q, 1], segs, seg_obj, n)[2]
+    return total
+
+
+@njit
+def index_near_loop(pts, ix, segs, seg_obj, n) -> float:
+    total = 0.0
+    for q in range(pts.shape[0]):
+        total += index_nearest_object(pts[q, 0], pts[q, 1], ix, segs, seg_obj, n)[2]
+    return total
+
+
 def legal_points(env: Environment, count: int, rng: np.random.Generator) -> np.ndarray:
     """``count`` uniform random points of ``env``'s free space (rejection sampling)."""
     x0, y0, x1, y1 = env.bounds
@@ -82,14 +103,14 @@ def legal_points(env: Environment, count: int, rng: np.random.Generator) -> np.n
     return np.array(pts)
 
 
-def _time(fn, args, count: int, repeats: int) -> float:
+def _time(fn, args, count: int, repeats: int, stat: Callable = statistics.median) -> float:
     fn(*args)  # compile and warm the caches
     runs = []
     for _ in range(repeats):
         t = time.perf_counter()
         fn(*args)
         runs.append((time.perf_counter() - t) / count * 1e6)
-    return statistics.median(runs)
+    return stat(runs)
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,11 +126,17 @@ class QueryTiming:
     index_us: float
     ray_us: float
     index_ray_us: float
+    near_us: float = float("nan")
+    """µs per nearest-edge query by every edge (``nearest=True`` only)."""
+    index_near_us: float = float("nan")
+    """µs per nearest-edge query through the index (``nearest=True`` only)."""
 
 
 def bench_queries(kind: str, edges: int, *, queries: int = 2000, repeats: int = 5,
-                  seed: int = 1) -> QueryTiming:
-    """Time both visibility kernels and both ray casts on ``big_environment(kind, edges, seed)``.
+                  seed: int = 1, stat: Callable = statistics.median,
+                  nearest: bool = False) -> QueryTiming:
+    """Time both visibility kernels and both ray casts (and with ``nearest`` both nearest-edge
+    queries) on ``big_environment(kind, edges, seed)``; ``stat`` over the repeats.
 
     The sweep costs milliseconds on the biggest worlds, so it (and the plain ray cast) is timed
     on fewer observers (about ``4e5 / edges``, at least 20).
@@ -130,15 +157,22 @@ def bench_queries(kind: str, edges: int, *, queries: int = 2000, repeats: int = 
     few = max(20, min(queries, int(4e5 / n)))
     many = min(queries, few * 20)
     verts = [index.visibility_polygon(env, p).shape[0] for p in pts[:200]]
+    ix = index.arrays
+    near = {}
+    if nearest:
+        near = {"near_us": _time(near_loop, (pts[:many], segs, env.seg_obj, n), many, repeats,
+                                 stat),
+                "index_near_us": _time(index_near_loop, (pts, ix, segs, env.seg_obj, n),
+                                       queries, repeats, stat)}
     return QueryTiming(
         kind=kind, edges=n, triangles=index.n_triangles, build_s=build_s,
         ring_vertices=float(np.mean(verts)),
         sweep_us=_time(sweep_loop, (pts[:few], segs, n, ns, out, fw, iw), len(pts[:few]),
-                       repeats),
-        index_us=_time(index_loop, (pts, index.arrays, segs, n, ns, out, ws), queries, repeats),
-        ray_us=_time(ray_loop, (pts[:many], dirs[:many], segs, n), many, repeats),
-        index_ray_us=_time(index_ray_loop, (pts, dirs, index.arrays, segs, n), queries,
-                           repeats),
+                       repeats, stat),
+        index_us=_time(index_loop, (pts, ix, segs, n, ns, out, ws), queries, repeats, stat),
+        ray_us=_time(ray_loop, (pts[:many], dirs[:many], segs, n), many, repeats, stat),
+        index_ray_us=_time(index_ray_loop, (pts, dirs, ix, segs, n), queries, repeats, stat),
+        **near,
     )
 
 

@@ -337,10 +337,9 @@ def _key(row: Mapping[str, str]) -> tuple[str, str, int, int, int]:
     return (row["world"], row["controller"], int(row["users"]), int(row["path"]), int(row["user"]))
 
 
-def _tasks(study: Study, done, slots: int, *, together: bool = True) -> list[_Task]:
-    """The study's unfinished trials as tasks of at most ``slots`` paths. ``together``: the
-    controllers that still need the same paths share a task (each path generated once);
-    otherwise one task per controller (more, smaller tasks for many workers)."""
+def _tasks(study: Study, done, slots: int) -> list[_Task]:
+    """The study's unfinished trials as tasks of at most ``slots`` paths; the controllers that
+    still need the same paths share a task (each path is generated once)."""
     from walker.files.variants import variant_label
 
     tasks = []
@@ -356,7 +355,7 @@ def _tasks(study: Study, done, slots: int, *, together: bool = True) -> list[_Ta
                     # a trial of n users is done when every user's row is there
                     todo = tuple(p for p in range(study.paths)
                                  if any((label, c.label, n, p, u) not in done for u in range(n)))
-                    same = next((g for g in groups if together and g[0] == todo), None)
+                    same = next((g for g in groups if g[0] == todo), None)
                     if same is not None:
                         same[1].append(c)
                     elif todo:
@@ -499,8 +498,9 @@ def run_study(
     try:
         workers = workers or os.cpu_count() or 1
         tasks = _tasks(study, results.done, slots)
-        if len(tasks) < 2 * workers or scheduler:  # too few to keep every worker busy
-            tasks = _tasks(study, results.done, slots, together=False)
+        if len(tasks) < 2 * workers or scheduler:  # too few to keep every worker busy: split
+            tasks = [dataclasses.replace(t, controllers=(c,)) for t in tasks
+                     for c in t.controllers]
         total = sum(len(t.paths) * len(t.controllers) * (t.options.users or 1) for t in tasks)
         if scheduler:
             stream = _dask(tasks, scheduler)
