@@ -59,8 +59,9 @@ def _is_xy(row: str) -> bool:
         return False
 
 
-def _read_xy(p: Path) -> tuple[np.ndarray, list[int]]:
-    """Rows of a CSV of ``x,y`` and their 1-based line numbers; ``ValueError(reason)`` if bad."""
+def _csv_lines(p: Path) -> list[tuple[int, str]]:
+    """The non-blank, non-``#`` lines of a CSV file (at most MAX_CSV_BYTES, UTF-8) with their
+    1-based line numbers; ``ValueError(reason)`` if the file is unreadable or malformed."""
     try:
         st = p.stat()
         size = st.st_size if stat.S_ISREG(st.st_mode) else -1
@@ -78,6 +79,12 @@ def _read_xy(p: Path) -> tuple[np.ndarray, list[int]]:
         raise ValueError(f"row {row}: not UTF-8 text") from None
     lines = [(row, raw.strip()) for row, raw in enumerate(text.splitlines(), 1)]
     lines = [(row, t) for row, t in lines if t and not t.startswith("#")]
+    return lines
+
+
+def _read_xy(p: Path) -> tuple[np.ndarray, list[int]]:
+    """Rows of a CSV of ``x,y`` and their 1-based line numbers; ``ValueError(reason)`` if bad."""
+    lines = _csv_lines(p)
     if lines and not _is_xy(lines[0][1]):
         lines = lines[1:]  # a header row
     if not lines:
@@ -127,23 +134,7 @@ def _read_xyt(p: Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
     two rows, times strictly increasing. ``ValueError(reason)`` (starting ``row N:`` where a row is
     to blame) if anything is wrong.
     """
-    try:
-        st = p.stat()
-        size = st.st_size if stat.S_ISREG(st.st_mode) else -1
-        data = p.read_bytes() if 0 <= size <= MAX_CSV_BYTES else b""
-    except (OSError, ValueError) as e:
-        raise ValueError(f"({p}) cannot be read: {getattr(e, 'strerror', None) or e}") from None
-    if size < 0:
-        raise ValueError(f"({p}) is not a regular file")
-    if size > MAX_CSV_BYTES:
-        raise ValueError(f"is {size} bytes; expected at most {MAX_CSV_BYTES}")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        row = data.count(b"\n", 0, e.start) + 1
-        raise ValueError(f"row {row}: not UTF-8 text") from None
-    lines = [(row, raw.strip()) for row, raw in enumerate(text.splitlines(), 1)]
-    lines = [(row, t) for row, t in lines if t and not t.startswith("#")]
+    lines = _csv_lines(p)
 
     def parse(t: str) -> list[float] | None:
         parts = t.split(",")

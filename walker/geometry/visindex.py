@@ -97,7 +97,13 @@ from numba import njit
 from numpy.typing import ArrayLike
 
 from walker.defaults import INDEX_MIN_STATIC_EDGES, NO_HIT_DISTANCE_M
-from walker.geometry import nearest_object, point_segment_distance, ray_cast, ray_segment_distance
+from walker.geometry import (
+    nearest_object,
+    orientation,
+    point_segment_distance,
+    ray_cast,
+    ray_segment_distance,
+)
 from walker.geometry.visibility import visibility_kernel_ws
 from walker.types import EnvironmentSpec
 from walker.world import Environment
@@ -291,16 +297,6 @@ def _pseudo_angle(x: float, y: float) -> float:
 
 
 @njit(cache=True)
-def _orientation(ax, ay, bx, by, cx, cy) -> int:
-    v = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    if v > 0.0:
-        return 1
-    if v < 0.0:
-        return -1
-    return 0
-
-
-@njit(cache=True)
 def _properly_cross(segs, i, j) -> bool:
     if (max(segs[i, 0], segs[i, 2]) < min(segs[j, 0], segs[j, 2])
             or max(segs[j, 0], segs[j, 2]) < min(segs[i, 0], segs[i, 2])
@@ -309,9 +305,9 @@ def _properly_cross(segs, i, j) -> bool:
         return False
     a0, a1, a2, a3 = segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3]
     b0, b1, b2, b3 = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
-    if _orientation(a0, a1, a2, a3, b0, b1) * _orientation(a0, a1, a2, a3, b2, b3) >= 0:
+    if orientation(a0, a1, a2, a3, b0, b1) * orientation(a0, a1, a2, a3, b2, b3) >= 0:
         return False
-    return _orientation(b0, b1, b2, b3, a0, a1) * _orientation(b0, b1, b2, b3, a2, a3) < 0
+    return orientation(b0, b1, b2, b3, a0, a1) * orientation(b0, b1, b2, b3, a2, a3) < 0
 
 
 @njit(cache=True)
@@ -563,7 +559,7 @@ def _sweep(px, py, segs, n, n_static, cand, nc, ix, t0, out, fw, iw) -> int:
                 for r in range(gstart[g], gstart[g + 1]):
                     j = rot[r]
                     if ((pown[j] <= -2 and (pend[j] == f or -2 - pown[j] == f))
-                            or (_orientation(x0, y0, x1, y1, qx[j], qy[j]) == 0
+                            or (orientation(x0, y0, x1, y1, qx[j], qy[j]) == 0
                                 and min(x0, x1) <= qx[j] <= max(x0, x1)
                                 and min(y0, y1) <= qy[j] <= max(y0, y1))):
                         d = rx[j] * rx[j] + ry[j] * ry[j]
@@ -735,7 +731,7 @@ def _point_on(px, py, x0, y0, x1, y1, vx, vy):
     it lies on the edge (the reference's snapping test), else the shadow point by the reference's
     formula; ``nan`` when an endpoint of the edge lies within _ANGLE_GAP of that direction (the
     reference might snap to it: left to the sweep). Scalars only, so it compiles inline."""
-    if (_orientation(x0, y0, x1, y1, vx, vy) == 0 and min(x0, x1) <= vx <= max(x0, x1)
+    if (orientation(x0, y0, x1, y1, vx, vy) == 0 and min(x0, x1) <= vx <= max(x0, x1)
             and min(y0, y1) <= vy <= max(y0, y1)):
         return vx, vy
     ax, ay = x0 - px, y0 - py
