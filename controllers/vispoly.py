@@ -40,7 +40,9 @@ from walker.geometry.visibility import (
     NARROW_MODES,
     SLICE_COLUMNS,
     max_vertices,
+    slice_rows,
     slices_kernel,
+    sort_rows,
     visibility_kernel_ws,
     visibility_workspace,
 )
@@ -103,14 +105,7 @@ def _slices_f32(rows, m, x, y, heading):
         l1 = math.sqrt(p1x * p1x + p1y * p1y)
         l2 = math.sqrt(p2x * p2x + p2y * p2y)
         rows[r, _LENGTH] = (l1 + l2) / f32(2.0)
-    tmp = np.empty(rows.shape[1])
-    for r in range(1, m):
-        tmp[:] = rows[r]
-        q = r - 1
-        while q >= 0 and rows[q, _OFFSET] > tmp[_OFFSET]:
-            rows[q + 1] = rows[q]
-            q -= 1
-        rows[q + 1] = tmp
+    sort_rows(rows, m, _OFFSET)
 
 
 @njit(cache=True)
@@ -176,15 +171,27 @@ def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
         res[_R_TRANS] = g
 
 
+@njit(cache=True, inline="always")
+def _least_offset(rows, m):
+    """The row of least offset, the first of equal ones: row 0 of rows sorted stably by offset."""
+    k = 0
+    for r in range(1, m):
+        if rows[r, _OFFSET] < rows[k, _OFFSET]:
+            k = r
+    return k
+
+
 @njit(cache=True)
 def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
-    """One slot's Vis-Poly decision from its sorted slice rows (docs/model.md#vispoly).
+    """One slot's Vis-Poly decision from its slice rows (docs/model.md#vispoly).
 
-    ``ps[:pm]`` / ``vs[:vm]`` are the physical / virtual slices as :func:`slices_kernel` writes
-    them (sorted by offset to the respective heading); ``theta_p`` is the physical heading and
-    ``delta`` the virtual ``(dx, dy, dθ)`` of the frame. Writes ``res`` (see the ``_R_*`` layout):
-    the three gains, the matched physical and active virtual row (−1 if none) and the unit
-    steering direction. No slice on either side: no redirection.
+    ``ps[:pm]`` / ``vs[:vm]`` are the physical / virtual slices as :func:`slices_kernel` (sorted
+    by offset to the respective heading) or :func:`slice_rows` (scan order) writes them: the
+    decision is the same for both, ties being broken as in the sorted order (least offset, then
+    first row). ``theta_p`` is the physical heading and ``delta`` the virtual ``(dx, dy, dθ)`` of
+    the frame. Writes ``res`` (see the ``_R_*`` layout): the three gains, the matched physical and
+    active virtual row (−1 if none) and the unit steering direction. No slice on either side: no
+    redirection.
     """
     res[_R_ROT] = 1.0
     res[_R_TRANS] = 1.0
@@ -195,27 +202,31 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
     res[_R_STEER_Y] = 0.0
     if pm <= 0 or vm <= 0:
         return
-    # active virtual slice: the one most aligned with the virtual heading (row 0 after the sort)
-    area_v = vs[0, _AREA]
-    # eligible physical slices: offset within 90° (inclusive by default); if none is, all are
+    # active virtual slice: the one most aligned with the virtual heading
+    v0 = _least_offset(vs, vm)
+    area_v = vs[v0, _AREA]
+    # eligible physical slices: offset within 90° (inclusive by default); if none is, all are;
+    # the least area difference wins, then the least offset, then the first row
     strict = prm[_P_ELIGIBILITY] != 0.0
     best = -1
     best_diff = math.inf
+    best_off = math.inf
     for r in range(pm):
         o = ps[r, _OFFSET]
         if (o < _HALF_PI) if strict else (o <= _HALF_PI):
             d = abs(ps[r, _AREA] - area_v)
-            if d < best_diff:
-                best, best_diff = r, d
+            if d < best_diff or (d == best_diff and o < best_off):
+                best, best_diff, best_off = r, d, o
     if best < 0:
         for r in range(pm):
+            o = ps[r, _OFFSET]
             d = abs(ps[r, _AREA] - area_v)
-            if d < best_diff:
-                best, best_diff = r, d
+            if d < best_diff or (d == best_diff and o < best_off):
+                best, best_diff, best_off = r, d, o
     bx = ps[best, _BX]
     by = ps[best, _BY]
     res[_R_PHYS] = best
-    res[_R_VIRT] = 0
+    res[_R_VIRT] = v0
     res[_R_STEER_X] = bx
     res[_R_STEER_Y] = by
     # side of the steering direction relative to the physical heading; exactly ahead = left
@@ -227,9 +238,9 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
     elif delta[0] != 0.0 or delta[1] != 0.0:  # walking frame: full curvature + translation
         res[_R_CURV] = side * prm[_P_CURV]
         if prm[_P_TRANSLATION] == 0.0:
-            lp, lv = ps[0, _LENGTH], vs[0, _LENGTH]
+            lp, lv = ps[_least_offset(ps, pm), _LENGTH], vs[v0, _LENGTH]
         else:
-            lp, lv = ps[best, _LENGTH], vs[0, _LENGTH]
+            lp, lv = ps[best, _LENGTH], vs[v0, _LENGTH]
         g = lp / lv if lv > 0.0 else prm[_P_TRANS_MAX]
         res[_R_TRANS] = min(max(g, prm[_P_TRANS_MIN]), prm[_P_TRANS_MAX])
 
@@ -242,11 +253,14 @@ def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring,
         k = visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
     if k <= 0:  # outside the free space (cannot happen for a legal pose) or ring overflow
         return 0
-    m = slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
-                      prm[_P_MIN_ANGLE], rows)
-    if prm[_P_AREA_F32] != 0.0:
+    if prm[_P_AREA_F32] != 0.0:  # the authors' float32 rows, re-sorted from the float64 order
+        m = slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
+                          prm[_P_MIN_ANGLE], rows)
         _slices_f32(rows, m, x, y, heading)
-    return m
+        return m
+    # decide_frame needs no sorted rows (it breaks ties as the sorted order would)
+    return slice_rows(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
+                      prm[_P_MIN_ANGLE], rows)
 
 
 @njit(cache=True)

@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from conftest import box, env, make_world, moving
 
 from walker.controllers import CONTROLLERS, make_controller
@@ -168,6 +170,51 @@ def test_kernel_agrees_with_explain_frame(exp1_world):
         assert g.curvature_rad_per_s[0] == ex.curvature_rad_per_s
         hits += ex.translation_gain != 1.0
     assert hits > 0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([0.0, 0.5, math.pi / 2, 2.0, math.pi]),
+                          st.sampled_from([1.0, 2.0, 3.0]), st.sampled_from([1.0, 4.0])),
+                min_size=1, max_size=8),
+       st.lists(st.tuples(st.sampled_from([0.0, 0.3, 1.0]), st.sampled_from([1.0, 2.5]),
+                          st.sampled_from([2.0, 5.0])), min_size=1, max_size=5),
+       st.sampled_from([0.0, 1.0]), st.sampled_from([0.0, 1.0]), st.booleans())
+def test_decision_needs_no_sorted_rows(phys, virt, strict, matched, turning):
+    """The kernel hands decide_frame its rows in scan order (slice_rows); with ties in area and
+    offset everywhere, the decision equals the one on the rows sorted stably by offset."""
+    from walker.controllers import vispoly as V
+    from walker.geometry.visibility import SLICE_COLUMNS, sort_rows
+
+    def rows(spec):
+        out = np.zeros((len(spec), SLICE_COLUMNS))
+        for r, (offset, area, length) in enumerate(spec):
+            out[r, V._OFFSET], out[r, V._AREA], out[r, V._LENGTH] = offset, area, length
+            out[r, V._BX], out[r, V._BY] = math.cos(offset + r), math.sin(offset + r)  # row's id
+        return out
+
+    prm = V.packed_params(VisPoly().params)
+    prm[V._P_ELIGIBILITY], prm[V._P_TRANSLATION] = strict, matched
+    delta = np.array([0.0, 0.0, 0.1]) if turning else np.array([0.05, 0.0, 0.0])
+    results = []
+    for ordered in (False, True):
+        ps, vs = rows(phys), rows(virt)
+        if ordered:
+            sort_rows(ps, len(ps), V._OFFSET)
+            sort_rows(vs, len(vs), V._OFFSET)
+        res = np.empty(V._N_R)
+        V.decide_frame(ps, len(ps), vs, len(vs), 0.3, delta, prm, res)
+        results.append((res[[V._R_ROT, V._R_TRANS, V._R_CURV, V._R_STEER_X, V._R_STEER_Y]],
+                        vs[int(res[V._R_VIRT])]))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+
+
+def test_sort_rows_is_stable():
+    from walker.geometry.visibility import sort_rows
+
+    rows = np.array([[3.0, 0], [1.0, 1], [3.0, 2], [1.0, 3], [2.0, 4]])
+    sort_rows(rows, 5, 0)
+    assert rows[:, 1].tolist() == [1, 3, 4, 0, 2]
 
 
 def test_moving_obstacle_enters_the_virtual_polygon():

@@ -49,6 +49,8 @@ __all__ = [
     "max_vertices",
     "visibility_polygon",
     "slices_kernel",
+    "slice_rows",
+    "sort_rows",
     "slices",
     "Slices",
     "BISECTOR_MODES",
@@ -467,16 +469,13 @@ def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, width, area, bisector_mode,
 
 
 @njit(cache=True)
-def slices_kernel(ring: np.ndarray, n: int, px: float, py: float, heading_rad: float,
-                  bisector_mode: int, narrow_mode: int, min_angle_rad: float,
-                  out: np.ndarray) -> int:
-    """Slices of the CCW ring ``ring[:n]`` around p into ``out`` (cap, SLICE_COLUMNS)
-    (docs/model.md#visibility).
+def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: float,
+               bisector_mode: int, narrow_mode: int, min_angle_rad: float,
+               out: np.ndarray) -> int:
+    """:func:`slices_kernel`'s rows in the ring's scan order, unsorted.
 
-    Row layout: start xy, end xy (world), unit bisector xy, offset to the heading in [0, π],
-    area ½·(v_i × v_j) observer-centred, mean length (|v_i| + |v_j|)/2. Rows are sorted by offset
-    (stable). ``bisector_mode``: 0 midpoint, 1 angular; ``narrow_mode``: 0 drop, 1 merge (see
-    :func:`slices`). Returns the row count, or ``-n`` if ``out`` has fewer than ``n`` rows.
+    For callers that only need the least offset or a best row with ties broken by
+    ``(offset, row)``, which is the sorted order's first: no sort to pay for.
     """
     if out.shape[0] < n:
         return -n
@@ -524,15 +523,43 @@ def slices_kernel(ring: np.ndarray, n: int, px: float, py: float, heading_rad: f
         _write_slice(out, m, ring, first, last, ring[first, 0] - px, ring[first, 1] - py,
                      ring[last, 0] - px, ring[last, 1] - py, width, area, bisector_mode, hx, hy)
         m += 1
-    # stable insertion sort of the rows by offset
-    tmp = np.empty(SLICE_COLUMNS)
+    return m
+
+
+@njit(cache=True)
+def sort_rows(rows: np.ndarray, m: int, col: int) -> None:
+    """Stable insertion sort of ``rows[:m]`` by column ``col``, in place, allocating nothing
+    (a row is held in scalars while the rows before it shift)."""
+    w = rows.shape[1]
     for r in range(1, m):
-        tmp[:] = out[r, :SLICE_COLUMNS]
-        s = r - 1
-        while s >= 0 and out[s, 6] > tmp[6]:
-            out[s + 1, :SLICE_COLUMNS] = out[s, :SLICE_COLUMNS]
+        key = rows[r, col]
+        s = r
+        while s > 0 and rows[s - 1, col] > key:
             s -= 1
-        out[s + 1, :SLICE_COLUMNS] = tmp
+        if s == r:
+            continue
+        for c in range(w):  # rotate column c of rows[s:r+1] down by one
+            held = rows[r, c]
+            for q in range(r, s, -1):
+                rows[q, c] = rows[q - 1, c]
+            rows[s, c] = held
+
+
+@njit(cache=True)
+def slices_kernel(ring: np.ndarray, n: int, px: float, py: float, heading_rad: float,
+                  bisector_mode: int, narrow_mode: int, min_angle_rad: float,
+                  out: np.ndarray) -> int:
+    """Slices of the CCW ring ``ring[:n]`` around p into ``out`` (cap, SLICE_COLUMNS)
+    (docs/model.md#visibility).
+
+    Row layout: start xy, end xy (world), unit bisector xy, offset to the heading in [0, π],
+    area ½·(v_i × v_j) observer-centred, mean length (|v_i| + |v_j|)/2. Rows are sorted by offset
+    (stable). ``bisector_mode``: 0 midpoint, 1 angular; ``narrow_mode``: 0 drop, 1 merge (see
+    :func:`slices`). Returns the row count, or ``-n`` if ``out`` has fewer than ``n`` rows.
+    """
+    m = slice_rows(ring, n, px, py, heading_rad, bisector_mode, narrow_mode, min_angle_rad, out)
+    if m > 0:
+        sort_rows(out, m, 6)
     return m
 
 
