@@ -80,3 +80,35 @@ def test_no_contact_lingers_after_separation():
     bs, _ = space(1)
     got = [tuple(bool(a[0]) for a in contacts(bs, [[x, 0.0]])) for x in (0.0, 4.4, 4.6, 3.0, 3.0)]
     assert got == [(False, False), (True, False), (True, True), (False, False), (False, False)]
+
+
+@pytest.mark.parametrize("target", ["wall", "corner", "moving edge", "moving vertex"])
+def test_a_contact_needs_the_body_within_its_radius(target):
+    """What the fused loop's virtual margin relies on (walker.defaults.VIRTUAL_CONTACT_MARGIN_M):
+    pymunk reports the hull's overlap only within its radius, also in the step right after an
+    overlap, down to a gap of 1e-12 m, at coordinates away from the origin."""
+    import math
+
+    from walker.defaults import VIRTUAL_CONTACT_MARGIN_M
+
+    off = np.array([350.0, -120.0])
+    spec = env((box(-5, -5, 5, 5) + off).tolist(), [(box(-1, -1, 1, 1) + off).tolist()],
+               [moving([(off + 3.0).tolist()])])
+    e = Environment(spec)
+    bs = BatchSpace(e, 1, hull_radius_m=0.5, buffer_radius_m=None)
+    mov = np.array([[off + 3.0]])
+    # a unit direction away from the nearest feature and the feature's distance from `base`
+    base, u = {
+        "wall": (off + [5.0, 0.0], np.array([-1.0, 0.0])),
+        "corner": (off + [1.0, 1.0], np.array([1.0, 1.0]) / math.sqrt(2)),
+        "moving edge": (off + 3.0 + 0.5 * math.cos(math.pi / 8) * np.array(
+            [math.cos(math.pi / 8), math.sin(math.pi / 8)]),
+            np.array([math.cos(math.pi / 8), math.sin(math.pi / 8)])),
+        "moving vertex": (off + [3.5, 3.0], np.array([1.0, 0.0])),
+    }[target]
+    old = base + 0.4 * u
+    for gap in (-1e-3, 1e-12, -1e-9, VIRTUAL_CONTACT_MARGIN_M, -1e-3, 1e-9, 1e-12):
+        new = base + (0.5 + gap) * u
+        bs.step(np.array([old]), np.array([new]), 0.05, mov, mov)
+        assert bool(bs.contacts()[1][0]) == (gap < 0), gap
+        old = new

@@ -508,3 +508,22 @@ def test_slices_validation_and_kernel_capacity():
     ring = np.asarray(SQUARE, dtype=float)
     assert slices_kernel(ring, 4, 0.0, 0.0, 0.0, 0, 0, 0.01, np.empty((2, SLICE_COLUMNS))) == -4
     assert len(slices(np.empty((0, 2)), (0, 0), 0.0)) == 0
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.floats(-math.pi, math.pi), st.floats(0.0, 3.5),
+       st.integers(-4, 4), st.floats(0.01, 100.0), st.floats(0.01, 100.0))
+def test_slice_width_test_is_the_signed_angle_test(a, min_angle, ulps, la, lb):
+    """slice_rows compares a slice's width with the threshold mostly without acos; the answer is
+    always signed_angle(...) > min angle, also for widths a few ulps from the threshold."""
+    from walker.geometry import signed_angle
+    from walker.geometry.visibility import _signed_angle_n, _wider_than
+
+    for width in (np.nextafter(min_angle, np.inf * np.sign(ulps)) if ulps else min_angle,
+                  min_angle + ulps * 1e-12, a):
+        ax, ay = la * math.cos(a), la * math.sin(a)
+        bx, by = lb * math.cos(a + width), lb * math.sin(a + width)
+        na, nb = math.hypot(ax, ay), math.hypot(bx, by)
+        assert _wider_than(ax, ay, bx, by, na, nb, min_angle, math.cos(min_angle)) == (
+            _signed_angle_n(ax, ay, bx, by, na, nb) > min_angle)
+        assert _signed_angle_n(ax, ay, bx, by, na, nb) == signed_angle(ax, ay, bx, by)

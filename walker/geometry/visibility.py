@@ -451,21 +451,69 @@ def visibility_polygon(env: Environment, point: ArrayLike, *,
     return out[:cnt].copy()
 
 
-@njit(cache=True)
-def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, width, area, bisector_mode, hx, hy):
+@njit(cache=True, inline="always")
+def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, width, area, bisector_mode, hx, hy):
+    # nc, ne: |c|, |e| (computed once per ring vertex by the caller)
     if bisector_mode == 0:  # direction to the midpoint of the outer chord (authors' code)
         bx, by = cx + ex, cy + ey
     else:  # angular bisector: rotate the first ray by half the width (robust past pi)
-        ln = math.hypot(cx, cy)
         c, s = math.cos(0.5 * width), math.sin(0.5 * width)
-        bx, by = (c * cx - s * cy) / ln, (s * cx + c * cy) / ln
+        bx, by = (c * cx - s * cy) / nc, (s * cx + c * cy) / nc
     ln = math.hypot(bx, by)
     bx, by = bx / ln, by / ln
     out[m, 0], out[m, 1], out[m, 2], out[m, 3] = ring[i, 0], ring[i, 1], ring[j, 0], ring[j, 1]
     out[m, 4], out[m, 5] = bx, by
     out[m, 6] = math.atan2(abs(hx * by - hy * bx), hx * bx + hy * by)
     out[m, 7] = area
-    out[m, 8] = 0.5 * (math.hypot(cx, cy) + math.hypot(ex, ey))
+    out[m, 8] = 0.5 * (nc + ne)
+
+
+@njit(cache=True, inline="always")
+def _signed_angle_n(ax, ay, bx, by, na, nb):
+    # walker.geometry.signed_angle with the norms |a|, |b| given: the same operations, the same bits
+    if na == 0.0 or nb == 0.0:
+        return 0.0
+    d = (ax * bx + ay * by) / (na * nb)
+    if d > 1.0:
+        d = 1.0
+    elif d < -1.0:
+        d = -1.0
+    cross = ax * by - ay * bx
+    if cross > 0.0:
+        return math.acos(d)
+    if cross < 0.0:
+        return -math.acos(d)
+    return 0.0
+
+
+_ACOS_WINDOW = 1e-9
+"""Cosines this close to cos(min angle) get the acos itself (far above acos's and cos's errors)."""
+
+
+@njit(cache=True, inline="always")
+def _wider_than(ax, ay, bx, by, na, nb, min_angle_rad, cos_min):
+    # _signed_angle_n(...) > min_angle_rad, exactly, with acos only for cosines near cos_min: acos
+    # is decreasing, so a cosine clearly below cos(min) is a wider angle and one clearly above a
+    # narrower one whatever the last bits of either
+    if na == 0.0 or nb == 0.0:
+        return 0.0 > min_angle_rad
+    d = (ax * bx + ay * by) / (na * nb)
+    if d > 1.0:
+        d = 1.0
+    elif d < -1.0:
+        d = -1.0
+    cross = ax * by - ay * bx
+    if cross > 0.0 and 0.0 <= min_angle_rad < 3.0:  # where cos is a bijection onto [-1, 1]
+        if d < cos_min - _ACOS_WINDOW:
+            return True
+        if d > cos_min + _ACOS_WINDOW:
+            return False
+        return math.acos(d) > min_angle_rad
+    if cross > 0.0:
+        return math.acos(d) > min_angle_rad
+    if cross < 0.0:
+        return -math.acos(d) > min_angle_rad
+    return 0.0 > min_angle_rad
 
 
 @njit(cache=True)
@@ -479,7 +527,10 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
     """
     if out.shape[0] < n:
         return -n
+    if n == 0:
+        return 0
     hx, hy = math.cos(heading_rad), math.sin(heading_rad)
+    cos_min = math.cos(min_angle_rad)
     m = 0
     start = 0
     if narrow_mode == 1:  # begin after a wide pair so no merge straddles the scan's start
@@ -495,33 +546,45 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
     last = 0
     width = 0.0
     area = 0.0
+    nfirst = 0.0
+    ex, ey = ring[start, 0] - px, ring[start, 1] - py
+    ne = math.hypot(ex, ey)
+    n_start = ne
     for step in range(n):
         i = (start + step) % n
         j = (i + 1) % n
-        cx, cy = ring[i, 0] - px, ring[i, 1] - py
+        cx, cy, nc = ex, ey, ne  # vertex i is the previous pair's vertex j
         ex, ey = ring[j, 0] - px, ring[j, 1] - py
+        ne = n_start if j == start else math.hypot(ex, ey)
         if orientation(0.0, 0.0, cx, cy, ex, ey) == 0:
             continue  # radial or degenerate pair: no slice, contributes nothing
-        w = signed_angle(cx, cy, ex, ey)
+        if narrow_mode == 0 and bisector_mode == 0:  # w is only compared: skip most acos
+            if _wider_than(cx, cy, ex, ey, nc, ne, min_angle_rad, cos_min):
+                _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, 0.0,
+                             0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy)
+                m += 1
+            continue
+        w = _signed_angle_n(cx, cy, ex, ey, nc, ne)
         if narrow_mode == 0:
             if w > min_angle_rad:
-                _write_slice(out, m, ring, i, j, cx, cy, ex, ey, w,
+                _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, w,
                              0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy)
                 m += 1
             continue
         if first < 0:
-            first, width, area = i, 0.0, 0.0
+            first, width, area, nfirst = i, 0.0, 0.0, nc
         width += w
         area += 0.5 * (cx * ey - cy * ex)
         last = j
         if width > min_angle_rad:
             _write_slice(out, m, ring, first, j, ring[first, 0] - px, ring[first, 1] - py,
-                         ex, ey, width, area, bisector_mode, hx, hy)
+                         ex, ey, nfirst, ne, width, area, bisector_mode, hx, hy)
             m += 1
             first = -1
     if first >= 0:  # only when no pair is wide: keep the leftover as a slice
+        lx, ly = ring[last, 0] - px, ring[last, 1] - py
         _write_slice(out, m, ring, first, last, ring[first, 0] - px, ring[first, 1] - py,
-                     ring[last, 0] - px, ring[last, 1] - py, width, area, bisector_mode, hx, hy)
+                     lx, ly, nfirst, math.hypot(lx, ly), width, area, bisector_mode, hx, hy)
         m += 1
     return m
 

@@ -32,6 +32,7 @@ from walker.defaults import (
     MOVING_WALK_AFTER_PAUSES,
     PHYSICAL_PAUSE_EXTRA_FRAMES,
     POST_DYNAMIC_RESET_FRAMES,
+    VIRTUAL_CONTACT_MARGIN_M,
     VIRTUAL_PAUSE_EXTRA_FRAMES,
 )
 from walker.errors import ConfigError
@@ -441,9 +442,7 @@ class BatchSimulation:
             n_segs=int(env.n_segs), n_rings=int(env.n_rings),
             n_static_segs=int(env.n_static_segs), solid_segs=int(self._solid_segs),
             solid_rings=int(self._solid_rings), v_n_segs=int(self.world.virtual.n_segs),
-            # one frame's walk as the margin: far more than the rounding between the pose and
-            # pymunk's body position
-            v_contact_m=float(user.radius_m + user.step_m),
+            v_contact_m=float(user.radius_m + VIRTUAL_CONTACT_MARGIN_M),
             v_index=bool(v_index.use), v_ix=v_index.arrays)
         return cstate, slots, moving(self.pm), moving(self.vm), consts
 
