@@ -40,6 +40,7 @@ from walker.geometry.visibility import (
     NARROW_MODES,
     SLICE_COLUMNS,
     max_vertices,
+    slice_offset,
     slice_rows,
     slices_kernel,
     sort_rows,
@@ -171,27 +172,53 @@ def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
         res[_R_TRANS] = g
 
 
+_COS_WINDOW = 1e-9
+"""Cosines ``h·b`` this close to a deciding value get the offset itself: an offset is acos of
+the cosine, so cosines further apart than this order the offsets, whatever their last bits."""
+
+
 @njit(cache=True, inline="always")
-def _least_offset(rows, m):
-    """The row of least offset, the first of equal ones: row 0 of rows sorted stably by offset."""
+def _least_offset(rows, m, hx, hy):
+    """The row of least offset, the first of equal ones (row 0 of rows sorted stably by offset);
+    offsets are computed only for rows whose cosine is within the window of the largest."""
+    cmax = -math.inf
+    for r in range(m):
+        c = hx * rows[r, _BX] + hy * rows[r, _BY]
+        if c > cmax:
+            cmax = c
     k = 0
-    for r in range(1, m):
-        if rows[r, _OFFSET] < rows[k, _OFFSET]:
-            k = r
+    best = math.inf
+    for r in range(m):
+        if hx * rows[r, _BX] + hy * rows[r, _BY] >= cmax - _COS_WINDOW:
+            o = slice_offset(rows, r, hx, hy)
+            if o < best:
+                k, best = r, o
     return k
 
 
+@njit(cache=True, inline="always")
+def _eligible(rows, r, hx, hy, strict):
+    """offset < π/2 (strict) or <= π/2, deciding by the cosine where it can."""
+    c = hx * rows[r, _BX] + hy * rows[r, _BY]
+    if c > _COS_WINDOW:
+        return True
+    if c < -_COS_WINDOW:
+        return False
+    o = slice_offset(rows, r, hx, hy)
+    return (o < _HALF_PI) if strict else (o <= _HALF_PI)
+
+
 @njit(cache=True)
-def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
+def decide_frame(ps, pm, vs, vm, theta_p, theta_v, delta, prm, res):
     """One slot's Vis-Poly decision from its slice rows (docs/model.md#vispoly).
 
     ``ps[:pm]`` / ``vs[:vm]`` are the physical / virtual slices as :func:`slices_kernel` (sorted
-    by offset to the respective heading) or :func:`slice_rows` (scan order) writes them: the
-    decision is the same for both, ties being broken as in the sorted order (least offset, then
-    first row). ``theta_p`` is the physical heading and ``delta`` the virtual ``(dx, dy, dθ)`` of
-    the frame. Writes ``res`` (see the ``_R_*`` layout): the three gains, the matched physical and
-    active virtual row (−1 if none) and the unit steering direction. No slice on either side: no
-    redirection.
+    by offset to the respective heading) or :func:`slice_rows` (scan order, offsets possibly left
+    out) writes them, for the physical / virtual headings ``theta_p`` / ``theta_v``: the decision
+    is the same for all of them, ties being broken as in the sorted order (least offset, then
+    first row). ``delta`` is the virtual ``(dx, dy, dθ)`` of the frame. Writes ``res`` (see the
+    ``_R_*`` layout): the three gains, the matched physical and active virtual row (−1 if none)
+    and the unit steering direction. No slice on either side: no redirection.
     """
     res[_R_ROT] = 1.0
     res[_R_TRANS] = 1.0
@@ -202,27 +229,27 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
     res[_R_STEER_Y] = 0.0
     if pm <= 0 or vm <= 0:
         return
+    phx, phy = math.cos(theta_p), math.sin(theta_p)
     # active virtual slice: the one most aligned with the virtual heading
-    v0 = _least_offset(vs, vm)
+    v0 = _least_offset(vs, vm, math.cos(theta_v), math.sin(theta_v))
     area_v = vs[v0, _AREA]
     # eligible physical slices: offset within 90° (inclusive by default); if none is, all are;
     # the least area difference wins, then the least offset, then the first row
     strict = prm[_P_ELIGIBILITY] != 0.0
     best = -1
     best_diff = math.inf
-    best_off = math.inf
     for r in range(pm):
-        o = ps[r, _OFFSET]
-        if (o < _HALF_PI) if strict else (o <= _HALF_PI):
+        if _eligible(ps, r, phx, phy, strict):
             d = abs(ps[r, _AREA] - area_v)
-            if d < best_diff or (d == best_diff and o < best_off):
-                best, best_diff, best_off = r, d, o
+            if d < best_diff or (d == best_diff and slice_offset(ps, r, phx, phy)
+                                 < slice_offset(ps, best, phx, phy)):
+                best, best_diff = r, d
     if best < 0:
         for r in range(pm):
-            o = ps[r, _OFFSET]
             d = abs(ps[r, _AREA] - area_v)
-            if d < best_diff or (d == best_diff and o < best_off):
-                best, best_diff, best_off = r, d, o
+            if d < best_diff or (d == best_diff and slice_offset(ps, r, phx, phy)
+                                 < slice_offset(ps, best, phx, phy)):
+                best, best_diff = r, d
     bx = ps[best, _BX]
     by = ps[best, _BY]
     res[_R_PHYS] = best
@@ -230,7 +257,7 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
     res[_R_STEER_X] = bx
     res[_R_STEER_Y] = by
     # side of the steering direction relative to the physical heading; exactly ahead = left
-    side = -1.0 if signed_angle(math.cos(theta_p), math.sin(theta_p), bx, by) < 0.0 else 1.0
+    side = -1.0 if signed_angle(phx, phy, bx, by) < 0.0 else 1.0
     dth = delta[2]
     if dth != 0.0:  # turning frame: rotation gain only (docs/model.md#gains)
         toward = (dth > 0.0) == (side > 0.0)
@@ -238,7 +265,7 @@ def decide_frame(ps, pm, vs, vm, theta_p, delta, prm, res):
     elif delta[0] != 0.0 or delta[1] != 0.0:  # walking frame: full curvature + translation
         res[_R_CURV] = side * prm[_P_CURV]
         if prm[_P_TRANSLATION] == 0.0:
-            lp, lv = ps[_least_offset(ps, pm), _LENGTH], vs[v0, _LENGTH]
+            lp, lv = ps[_least_offset(ps, pm, phx, phy), _LENGTH], vs[v0, _LENGTH]
         else:
             lp, lv = ps[best, _LENGTH], vs[v0, _LENGTH]
         g = lp / lv if lv > 0.0 else prm[_P_TRANS_MAX]
@@ -258,9 +285,10 @@ def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring,
                           prm[_P_MIN_ANGLE], rows)
         _slices_f32(rows, m, x, y, heading)
         return m
-    # decide_frame needs no sorted rows (it breaks ties as the sorted order would)
+    # decide_frame needs neither sorted rows nor every offset (it breaks ties as the sorted
+    # order would and computes the offsets the cosines cannot decide)
     return slice_rows(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
-                      prm[_P_MIN_ANGLE], rows)
+                      prm[_P_MIN_ANGLE], rows, True)
 
 
 @njit(cache=True)
@@ -287,7 +315,7 @@ def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, pr
             decide_frame_f32(prows, pm, vrows, vm, phys[b, 0], phys[b, 1], phys[b, 2], delta[b],
                              prm, res)
         else:
-            decide_frame(prows, pm, vrows, vm, phys[b, 2], delta[b], prm, res)
+            decide_frame(prows, pm, vrows, vm, phys[b, 2], virt[b, 2], delta[b], prm, res)
         g_rot[b] = res[_R_ROT]
         g_trans[b] = res[_R_TRANS]
         g_curv[b] = res[_R_CURV]
@@ -544,8 +572,8 @@ def explain_frame(world: World, physical_pose: Pose, virtual_pose: Pose, *,
     res = np.zeros(_N_R)
 
     def gains(delta):
-        decide_frame(prows, len(prows), vrows, len(vrows), ppose[2], np.asarray(delta, float),
-                     ctrl._prm, res)
+        decide_frame(prows, len(prows), vrows, len(vrows), ppose[2], vpose[2],
+                     np.asarray(delta, float), ctrl._prm, res)
         return res.copy()
 
     turn = gains((0.0, 0.0, 1e-3))

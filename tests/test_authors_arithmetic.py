@@ -119,7 +119,7 @@ def test_vispoly_equal_area_slices_go_the_authors_way():
     rows64, m64 = _physical_rows(world, px, py, 0.0, False)
     faces = face_rows(rows64, m64)
     assert len(faces) == 2 and rows64[faces[0], V._AREA] == rows64[faces[1], V._AREA]
-    V.decide_frame(rows64, m64, virt, 1, 0.0, turn, prm, res)
+    V.decide_frame(rows64, m64, virt, 1, 0.0, 0.0, turn, prm, res)
     assert int(res[V._R_PHYS]) == faces[0]  # a tie: the first in offset order
     rows32, m32 = _physical_rows(world, px, py, 0.0, True)
     faces32 = face_rows(rows32, m32)

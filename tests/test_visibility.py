@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 import pytest
 import shapely
 from hypothesis import HealthCheck, event, given, settings
@@ -510,6 +511,11 @@ def test_slices_validation_and_kernel_capacity():
     assert len(slices(np.empty((0, 2)), (0, 0), 0.0)) == 0
 
 
+@njit
+def _hypot(x, y):
+    return math.hypot(x, y)
+
+
 @settings(max_examples=400, deadline=None)
 @given(st.floats(-math.pi, math.pi), st.floats(0.0, 3.5),
        st.integers(-4, 4), st.floats(0.01, 100.0), st.floats(0.01, 100.0))
@@ -523,7 +529,7 @@ def test_slice_width_test_is_the_signed_angle_test(a, min_angle, ulps, la, lb):
                   min_angle + ulps * 1e-12, a):
         ax, ay = la * math.cos(a), la * math.sin(a)
         bx, by = lb * math.cos(a + width), lb * math.sin(a + width)
-        na, nb = math.hypot(ax, ay), math.hypot(bx, by)
+        na, nb = _hypot(ax, ay), _hypot(bx, by)  # numba's (libm's), as the kernels compute it
         assert _wider_than(ax, ay, bx, by, na, nb, min_angle, math.cos(min_angle)) == (
             _signed_angle_n(ax, ay, bx, by, na, nb) > min_angle)
         assert _signed_angle_n(ax, ay, bx, by, na, nb) == signed_angle(ax, ay, bx, by)

@@ -174,39 +174,45 @@ def test_kernel_agrees_with_explain_frame(exp1_world):
 
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.tuples(st.sampled_from([0.0, 0.5, math.pi / 2, 2.0, math.pi]),
-                          st.sampled_from([1.0, 2.0, 3.0]), st.sampled_from([1.0, 4.0])),
-                min_size=1, max_size=8),
-       st.lists(st.tuples(st.sampled_from([0.0, 0.3, 1.0]), st.sampled_from([1.0, 2.5]),
-                          st.sampled_from([2.0, 5.0])), min_size=1, max_size=5),
+                          st.sampled_from([-1, 1]), st.sampled_from([1.0, 2.0, 3.0]),
+                          st.sampled_from([1.0, 4.0])), min_size=1, max_size=8),
+       st.lists(st.tuples(st.sampled_from([0.0, 0.3, 1.0]), st.sampled_from([-1, 1]),
+                          st.sampled_from([1.0, 2.5]), st.sampled_from([2.0, 5.0])),
+                min_size=1, max_size=5),
+       st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi),
        st.sampled_from([0.0, 1.0]), st.sampled_from([0.0, 1.0]), st.booleans())
-def test_decision_needs_no_sorted_rows(phys, virt, strict, matched, turning):
-    """The kernel hands decide_frame its rows in scan order (slice_rows); with ties in area and
-    offset everywhere, the decision equals the one on the rows sorted stably by offset."""
+def test_decision_needs_no_sorted_rows(phys, virt, theta_p, theta_v, strict, matched, turning):
+    """The kernel hands decide_frame its rows in scan order with the offsets left out
+    (slice_rows(lazy=True)); with ties in area and offset everywhere (equal bisectors, slices at
+    exactly 90°), the decision equals the one on the rows with every offset, sorted stably."""
     from walker.controllers import vispoly as V
-    from walker.geometry.visibility import SLICE_COLUMNS, sort_rows
+    from walker.geometry.visibility import SLICE_COLUMNS, slice_offset, sort_rows
 
-    def rows(spec):
+    def rows(spec, theta, full):
         out = np.zeros((len(spec), SLICE_COLUMNS))
-        for r, (offset, area, length) in enumerate(spec):
-            out[r, V._OFFSET], out[r, V._AREA], out[r, V._LENGTH] = offset, area, length
-            out[r, V._BX], out[r, V._BY] = math.cos(offset + r), math.sin(offset + r)  # row's id
+        for r, (offset, side, area, length) in enumerate(spec):
+            out[r, 0] = r  # the row's identity
+            out[r, V._BX] = math.cos(theta + side * offset)
+            out[r, V._BY] = math.sin(theta + side * offset)
+            out[r, V._OFFSET], out[r, V._AREA], out[r, V._LENGTH] = np.nan, area, length
+            if full:
+                slice_offset(out, r, math.cos(theta), math.sin(theta))
+        if full:
+            sort_rows(out, len(out), V._OFFSET)
         return out
 
     prm = V.packed_params(VisPoly().params)
     prm[V._P_ELIGIBILITY], prm[V._P_TRANSLATION] = strict, matched
     delta = np.array([0.0, 0.0, 0.1]) if turning else np.array([0.05, 0.0, 0.0])
     results = []
-    for ordered in (False, True):
-        ps, vs = rows(phys), rows(virt)
-        if ordered:
-            sort_rows(ps, len(ps), V._OFFSET)
-            sort_rows(vs, len(vs), V._OFFSET)
+    for full in (False, True):
+        ps, vs = rows(phys, theta_p, full), rows(virt, theta_v, full)
         res = np.empty(V._N_R)
-        V.decide_frame(ps, len(ps), vs, len(vs), 0.3, delta, prm, res)
+        V.decide_frame(ps, len(ps), vs, len(vs), theta_p, theta_v, delta, prm, res)
         results.append((res[[V._R_ROT, V._R_TRANS, V._R_CURV, V._R_STEER_X, V._R_STEER_Y]],
-                        vs[int(res[V._R_VIRT])]))
+                        ps[int(res[V._R_PHYS]), 0], vs[int(res[V._R_VIRT]), 0]))
     np.testing.assert_array_equal(results[0][0], results[1][0])
-    np.testing.assert_array_equal(results[0][1], results[1][1])
+    assert results[0][1:] == results[1][1:]
 
 
 def test_sort_rows_is_stable():

@@ -50,6 +50,7 @@ __all__ = [
     "visibility_polygon",
     "slices_kernel",
     "slice_rows",
+    "slice_offset",
     "sort_rows",
     "slices",
     "Slices",
@@ -452,7 +453,20 @@ def visibility_polygon(env: Environment, point: ArrayLike, *,
 
 
 @njit(cache=True, inline="always")
-def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, width, area, bisector_mode, hx, hy):
+def slice_offset(rows, r, hx, hy):
+    """Row ``r``'s offset to the heading ``(hx, hy) = (cos θ, sin θ)``, computed (and kept) if
+    :func:`slice_rows` left it out (NaN); the same value as if it had been written."""
+    o = rows[r, 6]
+    if o != o:
+        bx, by = rows[r, 4], rows[r, 5]
+        o = math.atan2(abs(hx * by - hy * bx), hx * bx + hy * by)
+        rows[r, 6] = o
+    return o
+
+
+@njit(cache=True, inline="always")
+def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, width, area, bisector_mode, hx, hy,
+                 lazy):
     # nc, ne: |c|, |e| (computed once per ring vertex by the caller)
     if bisector_mode == 0:  # direction to the midpoint of the outer chord (authors' code)
         bx, by = cx + ex, cy + ey
@@ -463,7 +477,7 @@ def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, width, area, bisect
     bx, by = bx / ln, by / ln
     out[m, 0], out[m, 1], out[m, 2], out[m, 3] = ring[i, 0], ring[i, 1], ring[j, 0], ring[j, 1]
     out[m, 4], out[m, 5] = bx, by
-    out[m, 6] = math.atan2(abs(hx * by - hy * bx), hx * bx + hy * by)
+    out[m, 6] = np.nan if lazy else math.atan2(abs(hx * by - hy * bx), hx * bx + hy * by)
     out[m, 7] = area
     out[m, 8] = 0.5 * (nc + ne)
 
@@ -519,11 +533,12 @@ def _wider_than(ax, ay, bx, by, na, nb, min_angle_rad, cos_min):
 @njit(cache=True)
 def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: float,
                bisector_mode: int, narrow_mode: int, min_angle_rad: float,
-               out: np.ndarray) -> int:
+               out: np.ndarray, lazy: bool = False) -> int:
     """:func:`slices_kernel`'s rows in the ring's scan order, unsorted.
 
     For callers that only need the least offset or a best row with ties broken by
-    ``(offset, row)``, which is the sorted order's first: no sort to pay for.
+    ``(offset, row)``, which is the sorted order's first: no sort to pay for. ``lazy`` leaves the
+    offsets out (NaN) for :func:`slice_offset` to compute where the cosine ``h·b`` cannot decide.
     """
     if out.shape[0] < n:
         return -n
@@ -561,14 +576,14 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
         if narrow_mode == 0 and bisector_mode == 0:  # w is only compared: skip most acos
             if _wider_than(cx, cy, ex, ey, nc, ne, min_angle_rad, cos_min):
                 _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, 0.0,
-                             0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy)
+                             0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy, lazy)
                 m += 1
             continue
         w = _signed_angle_n(cx, cy, ex, ey, nc, ne)
         if narrow_mode == 0:
             if w > min_angle_rad:
                 _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, w,
-                             0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy)
+                             0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy, lazy)
                 m += 1
             continue
         if first < 0:
@@ -578,13 +593,14 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
         last = j
         if width > min_angle_rad:
             _write_slice(out, m, ring, first, j, ring[first, 0] - px, ring[first, 1] - py,
-                         ex, ey, nfirst, ne, width, area, bisector_mode, hx, hy)
+                         ex, ey, nfirst, ne, width, area, bisector_mode, hx, hy, lazy)
             m += 1
             first = -1
     if first >= 0:  # only when no pair is wide: keep the leftover as a slice
         lx, ly = ring[last, 0] - px, ring[last, 1] - py
         _write_slice(out, m, ring, first, last, ring[first, 0] - px, ring[first, 1] - py,
-                     lx, ly, nfirst, math.hypot(lx, ly), width, area, bisector_mode, hx, hy)
+                     lx, ly, nfirst, math.hypot(lx, ly), width, area, bisector_mode, hx, hy,
+                     lazy)
         m += 1
     return m
 
