@@ -181,7 +181,7 @@ def _rss_mb() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def bench_memory(world: World, controller: str = "arc", *, paths: int = 128,
+def bench_memory(world: World, controller: str = "arc", *, paths: int = 1000,
                  slots: int = 16) -> tuple[float, float, int]:
     """RSS after the first ``slots`` trials and after ``paths`` trials: ``(MB, MB, frames)``."""
     from walker.controllers import make_controller
@@ -214,7 +214,7 @@ def bench_paper(paths: int, workers: int = 2) -> float:
 
 
 def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
-                   slots: int = 16, repeats: int = 3, memory_paths: int = 128,
+                   slots: int = 16, repeats: int = 3, memory_paths: int = 1000,
                    paper_paths: int = 10, rows: Sequence[str] | None = None,
                    users: Sequence[int] = USERS, users_controllers: Sequence[str] | None = None,
                    waypoints: int | None = None, edges: Sequence[int] | None = None,

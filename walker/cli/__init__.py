@@ -152,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controllers", default=None, metavar="A,B,...",
                    help="comma-separated (default: every bundled controller; vispoly,arc in "
                         "the users rows)")
-    p.add_argument("--memory-paths", type=_positive_int, default=128, metavar="N",
+    p.add_argument("--memory-paths", type=_positive_int, default=1000, metavar="N",
                    help="paths of the memory-growth run (default: %(default)s)")
     p.add_argument("--paper-paths", type=int, default=10, metavar="N",
                    help="paths of the timed 'walker paper' run; 0 skips it (default: "
