@@ -102,6 +102,16 @@ def test_console_script_no_traceback(tmp_path):
     assert proc.stderr.count("\n") == 1
 
 
+def test_bench_one_trial_rows(capsys):
+    from walker.cli import main
+
+    assert main(["bench", "--rows", "trial", "--controllers", "arc,none", "--trial-paths", "1",
+                 "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "arc frames/s, exp1, one trial alone" in out and "≥ 90,000" in out and "1 slot" in out
+    assert "none frames/s" not in out  # only controllers with a one-trial target
+
+
 def test_bench_prints_every_row(capsys):
     from walker.cli import main
 
@@ -151,7 +161,7 @@ def test_bench_users_rows(capsys):
     assert "2 trials × 2, 3-waypoint paths; 2 trials in lockstep (4 user slots)" in lines[1]
     assert "frames/s, exp1" not in out and "visibility" not in out and "memory" not in out
     assert main(["bench", "--rows", "users,speed"]) == 2
-    assert "expected some of frames,visibility,memory,paper,users" in capsys.readouterr().err
+    assert "expected some of frames,trial,visibility,memory,paper,users" in capsys.readouterr().err
 
 
 def test_reset_params_and_hull_check_reach_the_simulation(tmp_path, capsys):

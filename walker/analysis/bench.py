@@ -28,7 +28,7 @@ from walker.world import World
 __all__ = ["BenchRow", "ROWS", "USERS", "USERS_CONTROLLERS", "bench_frames", "bench_users",
            "bench_visibility", "run_benchmarks", "format_rows"]
 
-ROWS = ("frames", "visibility", "memory", "paper", "users", "scaling")
+ROWS = ("frames", "trial", "visibility", "memory", "paper", "users", "scaling")
 """The groups of rows of ``walker bench`` (``--rows``)."""
 
 USERS = (1, 2, 4, 8)
@@ -214,7 +214,8 @@ def bench_paper(paths: int, workers: int = 2) -> float:
 
 
 def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
-                   slots: int = 16, repeats: int = 3, memory_paths: int = 1000,
+                   slots: int = 16, repeats: int = 3, trial_paths: int = 4,
+                   memory_paths: int = 1000,
                    paper_paths: int = 10, rows: Sequence[str] | None = None,
                    users: Sequence[int] = USERS, users_controllers: Sequence[str] | None = None,
                    waypoints: int | None = None, edges: Sequence[int] | None = None,
@@ -222,6 +223,10 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
                    plot: str | os.PathLike | None = None) -> list[BenchRow]:
     """The rows of ``walker bench``'s speed table: the groups ``rows`` of :data:`ROWS` (default:
     all; ``paper_paths=0`` skips the whole-paper row too).
+
+    The ``frames`` group has frames/s of ``paths`` trials of each controller, ``slots`` in
+    lockstep; the ``trial`` group frames/s of ``trial_paths`` trials one at a time (one slot) for
+    the controllers with one-trial targets (:data:`FRAMES_TARGETS`).
 
     The ``users`` group has one row per controller of ``users_controllers`` (default:
     :data:`USERS_CONTROLLERS`, or ``controllers`` if given) per number of users in ``users``:
@@ -253,6 +258,13 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
             out.append(BenchRow(f"{name} frames/s, exp1, one core", fps, "frames/s",
                                 targets.get(name, ""),
                                 f"{frames} frames, {paths} paths, {slots} slots"))
+    if "trial" in wanted:  # what render, plot and a Python user stepping one simulation get
+        for name, target in FRAMES_TARGETS[1].items():
+            if controllers and name not in controllers or name not in CONTROLLERS:
+                continue
+            fps, frames = bench_frames(exp1, name, paths=trial_paths, slots=1, repeats=repeats)
+            out.append(BenchRow(f"{name} frames/s, exp1, one trial alone", fps, "frames/s",
+                                f"≥ {target:,}", f"{frames} frames, {trial_paths} paths, 1 slot"))
     try:
         import walker.geometry.visibility  # noqa: F401
     except ImportError:

@@ -147,19 +147,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="trials in lockstep in the frames/s runs (default: %(default)s; 1 "
                         "measures one trial alone)")
     p.add_argument("--repeats", type=_positive_int, default=3, metavar="R",
-                   help="repetitions of each timing; the best is reported (default: "
+                   help="repetitions of each timing; the median is reported (default: "
                         "%(default)s)")
     p.add_argument("--controllers", default=None, metavar="A,B,...",
                    help="comma-separated (default: every bundled controller; vispoly,arc in "
                         "the users rows)")
+    p.add_argument("--trial-paths", type=_positive_int, default=4, metavar="N",
+                   help="paths of each one-trial-alone run (one slot; default: %(default)s)")
     p.add_argument("--memory-paths", type=_positive_int, default=1000, metavar="N",
                    help="paths of the memory-growth run (default: %(default)s)")
     p.add_argument("--paper-paths", type=int, default=10, metavar="N",
                    help="paths of the timed 'walker paper' run; 0 skips it (default: "
                         "%(default)s; the paper uses 100)")
     p.add_argument("--rows", type=_bench_rows, default=None, metavar="GROUP,...",
-                   help="run only these groups of rows: frames, visibility, memory, paper, "
-                        "users, scaling (default: all)")
+                   help="run only these groups of rows: frames, trial, visibility, memory, "
+                        "paper, users, scaling (default: all)")
     p.add_argument("--users", type=_users, default=(1, 2, 4, 8), metavar="N,N,...",
                    help="numbers of users of the user-frames/s rows (default: 1,2,4,8)")
     p.add_argument("--waypoints", type=_positive_int, default=None, metavar="N",
@@ -433,7 +435,8 @@ def _cmd_bench(args) -> int:
 
     names = args.controllers.split(",") if args.controllers else None
     rows = run_benchmarks(controllers=names, paths=args.paths, slots=args.slots,
-                          repeats=args.repeats, memory_paths=args.memory_paths,
+                          repeats=args.repeats, trial_paths=args.trial_paths,
+                          memory_paths=args.memory_paths,
                           paper_paths=args.paper_paths, rows=args.rows, users=args.users,
                           waypoints=args.waypoints, edges=args.edges,
                           frames_edges=args.frames_edges, queries=args.queries, plot=args.plot)
