@@ -272,3 +272,13 @@ def test_compare_with_one_path_explains_why_there_are_no_statistics(tmp_path, ca
     report = (tmp_path / "out" / "report.md").read_text()
     assert "1 paired path." in report and "need at least 2" in report
     assert "| arc |" in report  # the descriptive table is still there
+
+
+def test_list_summaries_are_plain_text():
+    from walker.cli.listing import _first_line, listing
+
+    class Doc:
+        """Uses :func:`~walker.simulate`, :mod:`walker.paths`, ``apf_grad`` and `chords`."""
+
+    assert _first_line(Doc) == "Uses simulate, walker.paths, apf_grad and chords"
+    assert "`" not in listing(brief=True)

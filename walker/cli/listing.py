@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+import re
+
 from walker.errors import ConfigError
 from walker.params import Param
 
 __all__ = ["listing"]
 
 
+_ROLE = re.compile(r":[a-z:]+:`(~?)([^`]+)`")  # :func:`x`, :class:`~a.b.X` (shown as X)
+_LITERAL = re.compile(r"`{1,2}([^`]+)`{1,2}")  # ``x``, `x`
+
+
 def _first_line(obj) -> str:
+    """The docstring's summary as plain text (reST roles and literals unmarked)."""
     doc = (obj.__doc__ or "").strip()
-    return doc.split("\n", 1)[0].rstrip(".") if doc else ""
+    line = doc.split("\n", 1)[0].rstrip(".") if doc else ""
+    line = _ROLE.sub(lambda m: m[2].rsplit(".", 1)[-1] if m[1] else m[2], line)
+    return _LITERAL.sub(r"\1", line)
 
 
 def _param_lines(params: dict[str, Param]) -> list[str]:
