@@ -118,3 +118,38 @@ def test_fused_in_a_big_virtual_world(controller):
     fused = _rows(world, controller, fused=True, **kw)
     _same(fused, _rows(world, controller, fused=False, **kw))
     assert sum(r["resets"] for r in fused) > 0
+
+
+def test_borrowed_arrays_are_the_same_memory_and_leak_nothing():
+    """run_frames works on borrowed views of its arrays (no reference counting): writes reach the
+    caller's arrays, nested tuples included, and no reference is left behind."""
+    import sys
+    from typing import NamedTuple
+
+    from numba import njit
+
+    from walker.simulation.fused import _borrowed
+
+    class Inner(NamedTuple):
+        x: np.ndarray
+        k: int
+
+    class Outer(NamedTuple):
+        a: np.ndarray
+        inner: Inner
+
+    @njit
+    def touch(o, n):
+        total = 0.0
+        for _ in range(n):
+            b = _borrowed(o)
+            b.a[0] += 1.0
+            b.inner.x[1] += b.inner.k
+            total += b.a[1:].sum()  # a view of a borrowed array
+        return total
+
+    o = Outer(np.zeros(3), Inner(np.zeros(2), 2))
+    before = (sys.getrefcount(o.a), sys.getrefcount(o.inner.x))
+    touch(o, 1000)
+    assert o.a[0] == 1000.0 and o.inner.x[1] == 2000.0
+    assert (sys.getrefcount(o.a), sys.getrefcount(o.inner.x)) == before

@@ -35,7 +35,9 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from walker.geometry import clearance_range
 from walker.geometry.visindex import IndexArrays, index_clearance
@@ -285,6 +287,31 @@ def _finish(s, pm, vm, v_tracks, c):
     return False
 
 
+@intrinsic
+def _borrowed(typingctx, value):
+    """``value`` with every array in it (through nested tuples) marked as not owned: their
+    meminfo pointers set to NULL, so numba's reference counting skips them."""
+
+    def codegen(context, builder, sig, args):
+        def strip(ty, val):
+            if isinstance(ty, types.Array):
+                ary = context.make_array(ty)(context, builder, value=val)
+                ary.meminfo = cgutils.get_null_value(ary.meminfo.type)
+                ary.parent = cgutils.get_null_value(ary.parent.type)
+                return ary._getvalue()
+            if isinstance(ty, types.BaseTuple):
+                out = val
+                for i, t in enumerate(ty.types):
+                    out = builder.insert_value(out, strip(t, builder.extract_value(val, i)), i)
+                return out
+            context.nrt.incref(builder, ty, val)  # returned: a new reference
+            return val
+
+        return strip(sig.args[0], args[0])
+
+    return value(value), codegen
+
+
 def _sources_stamp() -> str:
     """A digest of the sources compiled into :func:`run_frames`: this module, the frame kernels,
     the observation, the geometry kernels and the bundled controllers.
@@ -317,6 +344,10 @@ def _compile_run_frames(stamp: str):
         last finished frame starts a reset or ends a trial) or :data:`LIMIT`.
         """
         n = len(stamp) * 0  # the sources' digest is part of the cache key (_sources_stamp)
+        # borrowed views: the caller keeps the arrays alive for the call, and numba's atomic
+        # reference counting of them, at every call and tuple access, cost ~60 % of a frame
+        cstate, s, entries, pm, p_tracks, vm, v_tracks, c = _borrowed(
+            (cstate, s, entries, pm, p_tracks, vm, v_tracks, c))
         if resume:
             n += 1
             if _finish(s, pm, vm, v_tracks, c):
