@@ -533,3 +533,33 @@ def test_slice_width_test_is_the_signed_angle_test(a, min_angle, ulps, la, lb):
         assert _wider_than(ax, ay, bx, by, na, nb, min_angle, math.cos(min_angle)) == (
             _signed_angle_n(ax, ay, bx, by, na, nb) > min_angle)
         assert _signed_angle_n(ax, ay, bx, by, na, nb) == signed_angle(ax, ay, bx, by)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_crossing_pairs_are_those_of_every_pair(seed):
+    """The sweep over bounding boxes finds exactly the crossing pairs (f, h) that a loop over every
+    pair of facing segments finds, in that loop's order: overlapping, touching and nested moving
+    polygons over a room with an obstacle."""
+    from walker.geometry.visibility import _crossing_pairs, _properly_cross
+    from walker.world import regular_polygon
+
+    rng = np.random.default_rng(seed)
+    room = np.array([[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]])
+    box_ = np.array([[-1.0, -1.0], [-1.0, 1.0], [1.0, 1.0], [1.0, -1.0]])
+    rings = [room, box_]
+    for _ in range(12):
+        c = rng.uniform(-4, 4, 2)
+        rings.append(regular_polygon(c[0], c[1], rng.choice([0.3, 0.8, 1.5]),
+                                     int(rng.choice([4, 8, 16])))[::-1])
+    rings.append(rings[-1] + [0.0, 0.3])  # a shifted copy: many crossings
+    segs = np.ascontiguousarray(np.vstack([np.hstack([r, np.roll(r, -1, axis=0)]) for r in rings]))
+    n_static = 8
+    fidx = np.array([i for i in range(len(segs)) if rng.random() < 0.8], dtype=np.int64)
+    nf = len(fidx)
+    scratch = [np.empty(nf) for _ in range(4)]
+    order, keys = np.empty(nf, dtype=np.int64), np.empty(nf * nf, dtype=np.int64)
+    nk = _crossing_pairs(segs, n_static, nf, fidx, *scratch, order, keys)
+    every = [f * nf + h for f in range(nf) if fidx[f] >= n_static for h in range(nf)
+             if (fidx[h] < n_static or h < f) and _properly_cross(segs, fidx[f], fidx[h])]
+    assert len(every) > 0
+    assert keys[:nk].tolist() == every

@@ -134,6 +134,63 @@ def _properly_cross(segs, i, j) -> bool:
 
 
 @njit(cache=True)
+def _crossing_pairs(segs, n_static, nf, fidx, x0, x1, y0, y1, order, keys) -> int:
+    """The pairs of facing segments ``(f, h)``, ``f`` a moving one and ``h`` static or an earlier
+    moving one, that cross properly, as sorted keys ``f·nf + h`` in ``keys``; their count.
+
+    Sweep and prune: the boxes sorted by their left side, each is compared with those that start
+    before it ends, so disjoint obstacles cost no pair test (segments ``fidx[:nf]``, scratch rows
+    ``x0 … order`` of length ``nf``)."""
+    for f in range(nf):
+        i = fidx[f]
+        x0[f], x1[f] = min(segs[i, 0], segs[i, 2]), max(segs[i, 0], segs[i, 2])
+        y0[f], y1[f] = min(segs[i, 1], segs[i, 3]), max(segs[i, 1], segs[i, 3])
+        order[f] = f
+    if nf <= _SMALL_SORT:
+        for r in range(1, nf):
+            u = order[r]
+            s = r - 1
+            while s >= 0 and x0[order[s]] > x0[u]:
+                order[s + 1] = order[s]
+                s -= 1
+            order[s + 1] = u
+    else:
+        srt = np.argsort(x0[:nf])
+        for r in range(nf):
+            order[r] = srt[r]
+    nk = 0
+    for a in range(nf):
+        u = order[a]
+        mu = fidx[u] >= n_static
+        for b in range(a + 1, nf):
+            v = order[b]
+            if x0[v] > x1[u]:
+                break  # this box and every later one start right of u's box
+            if y0[v] > y1[u] or y0[u] > y1[v]:
+                continue
+            mv = fidx[v] >= n_static
+            if mu and mv:
+                f, h = max(u, v), min(u, v)
+            elif mu:
+                f, h = u, v
+            elif mv:
+                f, h = v, u
+            else:
+                continue  # static segments do not cross each other
+            if _properly_cross(segs, fidx[f], fidx[h]):
+                keys[nk] = f * nf + h
+                nk += 1
+    for r in range(1, nk):  # crossings are few: insertion sort
+        k = keys[r]
+        s = r - 1
+        while s >= 0 and keys[s] > k:
+            keys[s + 1] = keys[s]
+            s -= 1
+        keys[s + 1] = k
+    return nk
+
+
+@njit(cache=True)
 def visibility_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: int,
                       out: np.ndarray) -> int:
     """Visibility polygon of p among ``segs[:n]`` into ``out`` (cap, 2) (docs/model.md#visibility).
@@ -201,17 +258,16 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
                 m = _add_point(fw, iw, m, x1, y1, px, py, -1, -1, 1 if on else 0)
             if ax != 0.0 or ay != 0.0:
                 m = _add_point(fw, iw, m, x0, y0, px, py, -1, -1, -1 if on else 0)
-    # proper crossings of facing segments where at least one is a moving obstacle edge
-    for f in range(nf):
-        i = fidx[f]
-        if i < n_static:
-            continue
-        for h in range(nf):
+    # proper crossings of facing segments where at least one is a moving obstacle edge, added in
+    # the order (f, h) of a loop over every pair f > h; only pairs whose bounding boxes overlap can
+    # cross, found by sweeping the boxes along x (the scratch rows are not in use yet)
+    if n > n_static and nf > 1:
+        nk = _crossing_pairs(segs, n_static, nf, fidx, fw[5], fw[6], fw[7], fw[8], iw[3], iw[4])
+        keys = iw[4]
+        for q in range(nk):
+            f = keys[q] // nf
+            h = keys[q] - f * nf
             j = fidx[h]
-            if j >= n_static and h >= f:
-                continue
-            if not _properly_cross(segs, i, j):
-                continue  # touching is covered by the endpoints already
             # along j (the static one, if any) so the point lies on it as exactly as possible
             s = (sax[f] - sax[h]) * sey[f] - (say[f] - say[h]) * sex[f]
             s /= sex[h] * sey[f] - sey[h] * sex[f]
