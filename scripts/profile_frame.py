@@ -35,10 +35,12 @@ def main() -> None:
     ap.add_argument("--world", default=str(WORLDS / "exp1.yaml"))
     ap.add_argument("--paths", type=int, default=16)
     ap.add_argument("--slots", type=int, default=16)
+    ap.add_argument("--users", type=int, default=1,
+                    help="users per trial (several users walk one room: docs/model.md#users)")
     ap.add_argument("--per-frame", action="store_true",
                     help="the frame-by-frame loop (BatchSimulation.step) instead of the fused one")
     args = ap.parse_args()
-    options = S.SimOptions(fused=not args.per_frame)
+    options = S.SimOptions(fused=not args.per_frame, users=args.users)
 
     world = load_world(args.world)
     ctrl = make_controller(args.controller)
@@ -56,7 +58,12 @@ def main() -> None:
 
     sim = S.BatchSimulation(world, ctrl, policy, seed=0, n_slots=args.slots, options=options)
     list(sim.run(range(2)))  # compile and warm up
-    trials = [S.generate_trial(world, 0, i) for i in range(args.paths)]
+    if args.users == 1:
+        trials = [S.generate_trial(world, 0, i) for i in range(args.paths)]
+    else:
+        from walker.paths import generate_group
+
+        trials = [generate_group(world, 0, i, args.users) for i in range(args.paths)]
     for name in ("prepare_frame", "advance_moving", "place_moving", "apply_motion",
                  "finish_frame", "start_resets"):
         setattr(S.K, name, timed(name, getattr(K, name)))

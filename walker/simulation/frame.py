@@ -194,17 +194,23 @@ def place_users(live, phys, others, present, park_x, park_y, centres, old_centre
 @njit(cache=True)
 def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_static_ring_vertices):
     """Rewrite the moving obstacles' polygons of every live slot (docs/model.md#moving-obstacles)."""
-    for b in range(live.shape[0]):
-        if not live[b]:
-            continue
-        s = n_static_segs
-        v = n_static_ring_vertices
-        for k in range(centres.shape[1]):
-            n = sides[k]
+    if centres.shape[1] == 0:
+        return
+    unit = np.empty((int(sides.max()), 2))  # a polygon's unit vertices, the same for every slot
+    s = n_static_segs
+    v = n_static_ring_vertices
+    for k in range(centres.shape[1]):
+        n = sides[k]
+        for j in range(n):
+            a = 2.0 * math.pi * j / n
+            unit[j, 0] = math.cos(a)
+            unit[j, 1] = math.sin(a)
+        for b in range(live.shape[0]):
+            if not live[b]:
+                continue
             for j in range(n):
-                a = 2.0 * math.pi * j / n
-                ring_xy[b, v + j, 0] = centres[b, k, 0] + radii[k] * math.cos(a)
-                ring_xy[b, v + j, 1] = centres[b, k, 1] + radii[k] * math.sin(a)
+                ring_xy[b, v + j, 0] = centres[b, k, 0] + radii[k] * unit[j, 0]
+                ring_xy[b, v + j, 1] = centres[b, k, 1] + radii[k] * unit[j, 1]
             for j in range(n):  # clockwise edges keep free space on their left
                 i0 = v + (n - j) % n
                 i1 = v + n - j - 1
@@ -212,8 +218,8 @@ def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_st
                 segs[b, s + j, 1] = ring_xy[b, i0, 1]
                 segs[b, s + j, 2] = ring_xy[b, i1, 0]
                 segs[b, s + j, 3] = ring_xy[b, i1, 1]
-            s += n
-            v += n
+        s += n
+        v += n
 
 
 @njit(cache=True)
