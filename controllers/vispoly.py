@@ -37,6 +37,7 @@ from walker.geometry.float32 import (
 )
 from walker.geometry.visibility import (
     BISECTOR_MODES,
+    COSINE_WINDOW,
     NARROW_MODES,
     SLICE_COLUMNS,
     max_vertices,
@@ -172,11 +173,6 @@ def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
         res[_R_TRANS] = g
 
 
-_COS_WINDOW = 1e-9
-"""Cosines ``h·b`` this close to a deciding value get the offset itself: an offset is acos of
-the cosine, so cosines further apart than this order the offsets, whatever their last bits."""
-
-
 @njit(cache=True, inline="always")
 def _least_offset(rows, m, hx, hy):
     """The row of least offset, the first of equal ones (row 0 of rows sorted stably by offset);
@@ -189,7 +185,7 @@ def _least_offset(rows, m, hx, hy):
     k = 0
     best = math.inf
     for r in range(m):
-        if hx * rows[r, _BX] + hy * rows[r, _BY] >= cmax - _COS_WINDOW:
+        if hx * rows[r, _BX] + hy * rows[r, _BY] >= cmax - COSINE_WINDOW:
             o = slice_offset(rows, r, hx, hy)
             if o < best:
                 k, best = r, o
@@ -200,12 +196,28 @@ def _least_offset(rows, m, hx, hy):
 def _eligible(rows, r, hx, hy, strict):
     """offset < π/2 (strict) or <= π/2, deciding by the cosine where it can."""
     c = hx * rows[r, _BX] + hy * rows[r, _BY]
-    if c > _COS_WINDOW:
+    if c > COSINE_WINDOW:
         return True
-    if c < -_COS_WINDOW:
+    if c < -COSINE_WINDOW:
         return False
     o = slice_offset(rows, r, hx, hy)
     return (o < _HALF_PI) if strict else (o <= _HALF_PI)
+
+
+@njit(cache=True, inline="always")
+def _matching_slice(ps, pm, area_v, hx, hy, strict, eligible_only):
+    """The physical row whose area is nearest ``area_v`` (then the least offset, then the first
+    row) among the eligible ones or all; −1 if there is none."""
+    best = -1
+    best_diff = math.inf
+    for r in range(pm):
+        if eligible_only and not _eligible(ps, r, hx, hy, strict):
+            continue
+        d = abs(ps[r, _AREA] - area_v)
+        if d < best_diff or (d == best_diff and slice_offset(ps, r, hx, hy)
+                             < slice_offset(ps, best, hx, hy)):
+            best, best_diff = r, d
+    return best
 
 
 @njit(cache=True)
@@ -236,20 +248,9 @@ def decide_frame(ps, pm, vs, vm, theta_p, theta_v, delta, prm, res):
     # eligible physical slices: offset within 90° (inclusive by default); if none is, all are;
     # the least area difference wins, then the least offset, then the first row
     strict = prm[_P_ELIGIBILITY] != 0.0
-    best = -1
-    best_diff = math.inf
-    for r in range(pm):
-        if _eligible(ps, r, phx, phy, strict):
-            d = abs(ps[r, _AREA] - area_v)
-            if d < best_diff or (d == best_diff and slice_offset(ps, r, phx, phy)
-                                 < slice_offset(ps, best, phx, phy)):
-                best, best_diff = r, d
+    best = _matching_slice(ps, pm, area_v, phx, phy, strict, True)
     if best < 0:
-        for r in range(pm):
-            d = abs(ps[r, _AREA] - area_v)
-            if d < best_diff or (d == best_diff and slice_offset(ps, r, phx, phy)
-                                 < slice_offset(ps, best, phx, phy)):
-                best, best_diff = r, d
+        best = _matching_slice(ps, pm, area_v, phx, phy, strict, False)
     bx = ps[best, _BX]
     by = ps[best, _BY]
     res[_R_PHYS] = best

@@ -522,8 +522,8 @@ def _hypot(x, y):
 def test_slice_width_test_is_the_signed_angle_test(a, min_angle, ulps, la, lb):
     """slice_rows compares a slice's width with the threshold mostly without acos; the answer is
     always signed_angle(...) > min angle, also for widths a few ulps from the threshold."""
-    from walker.geometry import signed_angle
-    from walker.geometry.visibility import _signed_angle_n, _wider_than
+    from walker.geometry import signed_angle, signed_angle_norms
+    from walker.geometry.visibility import _wider_than
 
     for width in (np.nextafter(min_angle, np.inf * np.sign(ulps)) if ulps else min_angle,
                   min_angle + ulps * 1e-12, a):
@@ -531,8 +531,8 @@ def test_slice_width_test_is_the_signed_angle_test(a, min_angle, ulps, la, lb):
         bx, by = lb * math.cos(a + width), lb * math.sin(a + width)
         na, nb = _hypot(ax, ay), _hypot(bx, by)  # numba's (libm's), as the kernels compute it
         assert _wider_than(ax, ay, bx, by, na, nb, min_angle, math.cos(min_angle)) == (
-            _signed_angle_n(ax, ay, bx, by, na, nb) > min_angle)
-        assert _signed_angle_n(ax, ay, bx, by, na, nb) == signed_angle(ax, ay, bx, by)
+            signed_angle_norms(ax, ay, bx, by, na, nb) > min_angle)
+        assert signed_angle_norms(ax, ay, bx, by, na, nb) == signed_angle(ax, ay, bx, by)
 
 
 @pytest.mark.parametrize("seed", range(6))

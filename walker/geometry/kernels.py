@@ -31,6 +31,8 @@ from walker.defaults import NO_HIT_DISTANCE_M
 __all__ = [
     "wrap_angle",
     "signed_angle",
+    "signed_angle_norms",
+    "clamped_cosine",
     "orientation",
     "segments_intersect",
     "closest_point_on_segment",
@@ -73,15 +75,28 @@ def signed_angle(ax: float, ay: float, bx: float, by: float) -> float:
     >>> signed_angle(1.0, 0.0, -1.0, 0.0)  # antiparallel: 0, the authors' quirk
     0.0
     """
-    na = math.hypot(ax, ay)
-    nb = math.hypot(bx, by)
-    if na == 0.0 or nb == 0.0:
-        return 0.0
+    return signed_angle_norms(ax, ay, bx, by, math.hypot(ax, ay), math.hypot(bx, by))
+
+
+@njit(cache=True, inline="always")
+def clamped_cosine(ax: float, ay: float, bx: float, by: float, na: float, nb: float) -> float:
+    """``clamp(a·b / (|a|·|b|), −1, 1)`` for nonzero norms ``na = |a|``, ``nb = |b|``."""
     d = (ax * bx + ay * by) / (na * nb)
     if d > 1.0:
-        d = 1.0
-    elif d < -1.0:
-        d = -1.0
+        return 1.0
+    if d < -1.0:
+        return -1.0
+    return d
+
+
+@njit(cache=True, inline="always")
+def signed_angle_norms(ax: float, ay: float, bx: float, by: float, na: float,
+                       nb: float) -> float:
+    """:func:`signed_angle` with the norms ``na = |a|``, ``nb = |b|`` already known (for loops
+    that meet each vector twice); the same operations, so the same result."""
+    if na == 0.0 or nb == 0.0:
+        return 0.0
+    d = clamped_cosine(ax, ay, bx, by, na, nb)
     cross = ax * by - ay * bx
     if cross > 0.0:
         return math.acos(d)

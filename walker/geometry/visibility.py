@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike
 
-from walker.geometry import orientation, signed_angle
+from walker.geometry import clamped_cosine, orientation, signed_angle, signed_angle_norms
 from walker.world import Environment, place_moving_obstacles
 
 __all__ = [
@@ -133,6 +133,27 @@ def _properly_cross(segs, i, j) -> bool:
             * orientation(b[0], b[1], b[2], b[3], a[2], a[3]) < 0)
 
 
+@njit(cache=True, inline="always")
+def _order_by(key, m, order) -> None:
+    """``order[:m]``: the indices ``0 … m−1`` by ascending ``key`` (an insertion sort, stable, up
+    to ``_SMALL_SORT`` of them, numpy's argsort above)."""
+    if m <= _SMALL_SORT:
+        for r in range(m):
+            order[r] = r
+        for r in range(1, m):
+            j = order[r]
+            kj = key[j]
+            s = r - 1
+            while s >= 0 and key[order[s]] > kj:
+                order[s + 1] = order[s]
+                s -= 1
+            order[s + 1] = j
+    else:
+        srt = np.argsort(key[:m])
+        for r in range(m):
+            order[r] = srt[r]
+
+
 @njit(cache=True)
 def _crossing_pairs(segs, n_static, nf, fidx, x0, x1, y0, y1, order, keys) -> int:
     """The pairs of facing segments ``(f, h)``, ``f`` a moving one and ``h`` static or an earlier
@@ -145,19 +166,7 @@ def _crossing_pairs(segs, n_static, nf, fidx, x0, x1, y0, y1, order, keys) -> in
         i = fidx[f]
         x0[f], x1[f] = min(segs[i, 0], segs[i, 2]), max(segs[i, 0], segs[i, 2])
         y0[f], y1[f] = min(segs[i, 1], segs[i, 3]), max(segs[i, 1], segs[i, 3])
-        order[f] = f
-    if nf <= _SMALL_SORT:
-        for r in range(1, nf):
-            u = order[r]
-            s = r - 1
-            while s >= 0 and x0[order[s]] > x0[u]:
-                order[s + 1] = order[s]
-                s -= 1
-            order[s + 1] = u
-    else:
-        srt = np.argsort(x0[:nf])
-        for r in range(nf):
-            order[r] = srt[r]
+    _order_by(x0, nf, order)
     nk = 0
     for a in range(nf):
         u = order[a]
@@ -284,20 +293,7 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
     # 2. sort by pseudo-angle; group directions closer than _DIR_EPS (cyclically)
     for r in range(m):
         key[r] = _pseudo_angle(rx[r], ry[r])
-        order[r] = r
-    if m <= _SMALL_SORT:
-        for r in range(1, m):
-            j = order[r]
-            kj = key[j]
-            s = r - 1
-            while s >= 0 and key[order[s]] > kj:
-                order[s + 1] = order[s]
-                s -= 1
-            order[s + 1] = j
-    else:
-        srt = np.argsort(key[:m])
-        for r in range(m):
-            order[r] = srt[r]
+    _order_by(key, m, order)
     start = 0
     if key[order[0]] + 4.0 - key[order[m - 1]] <= _DIR_EPS:  # a group straddles angle 0
         start = m - 1
@@ -538,52 +534,24 @@ def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, width, area, bisect
     out[m, 8] = 0.5 * (nc + ne)
 
 
-@njit(cache=True, inline="always")
-def _signed_angle_n(ax, ay, bx, by, na, nb):
-    # walker.geometry.signed_angle with the norms |a|, |b| given: the same operations, the same bits
-    if na == 0.0 or nb == 0.0:
-        return 0.0
-    d = (ax * bx + ay * by) / (na * nb)
-    if d > 1.0:
-        d = 1.0
-    elif d < -1.0:
-        d = -1.0
-    cross = ax * by - ay * bx
-    if cross > 0.0:
-        return math.acos(d)
-    if cross < 0.0:
-        return -math.acos(d)
-    return 0.0
-
-
-_ACOS_WINDOW = 1e-9
-"""Cosines this close to cos(min angle) get the acos itself (far above acos's and cos's errors)."""
+COSINE_WINDOW = 1e-9
+"""Where an angle's cosine is this close to a deciding value, the angle itself is computed:
+acos is decreasing, so cosines further apart than this order their angles whatever their last
+bits (far above acos's, cos's and atan2's errors). Used by :func:`slice_rows`' width test and by
+Vis-Poly's lazily computed offsets."""
 
 
 @njit(cache=True, inline="always")
 def _wider_than(ax, ay, bx, by, na, nb, min_angle_rad, cos_min):
-    # _signed_angle_n(...) > min_angle_rad, exactly, with acos only for cosines near cos_min: acos
-    # is decreasing, so a cosine clearly below cos(min) is a wider angle and one clearly above a
-    # narrower one whatever the last bits of either
-    if na == 0.0 or nb == 0.0:
-        return 0.0 > min_angle_rad
-    d = (ax * bx + ay * by) / (na * nb)
-    if d > 1.0:
-        d = 1.0
-    elif d < -1.0:
-        d = -1.0
-    cross = ax * by - ay * bx
-    if cross > 0.0 and 0.0 <= min_angle_rad < 3.0:  # where cos is a bijection onto [-1, 1]
-        if d < cos_min - _ACOS_WINDOW:
+    # signed_angle_norms(...) > min_angle_rad, exactly, with acos only for cosines within the
+    # window of cos_min (between 0 and 3 rad, where cos is a bijection onto [-1, 1])
+    if na != 0.0 and nb != 0.0 and ax * by - ay * bx > 0.0 and 0.0 <= min_angle_rad < 3.0:
+        d = clamped_cosine(ax, ay, bx, by, na, nb)
+        if d < cos_min - COSINE_WINDOW:
             return True
-        if d > cos_min + _ACOS_WINDOW:
+        if d > cos_min + COSINE_WINDOW:
             return False
-        return math.acos(d) > min_angle_rad
-    if cross > 0.0:
-        return math.acos(d) > min_angle_rad
-    if cross < 0.0:
-        return -math.acos(d) > min_angle_rad
-    return 0.0 > min_angle_rad
+    return signed_angle_norms(ax, ay, bx, by, na, nb) > min_angle_rad
 
 
 @njit(cache=True)
@@ -635,7 +603,7 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
                              0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy, lazy)
                 m += 1
             continue
-        w = _signed_angle_n(cx, cy, ex, ey, nc, ne)
+        w = signed_angle_norms(cx, cy, ex, ey, nc, ne)
         if narrow_mode == 0:
             if w > min_angle_rad:
                 _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, w,
