@@ -333,18 +333,18 @@ def test_bad_sweeps_are_one_line(tmp_path, body, message):
 
 
 def test_controllers_share_a_task_and_each_path_is_generated_once(tmp_path, monkeypatch):
-    import walker.paths
+    import walker.simulation.sim as sim_module
 
     world = small_world(tmp_path)
     calls = []
-    real = walker.paths.generate_trial
-    monkeypatch.setattr(walker.paths, "generate_trial",
+    real = sim_module.generate_trial  # what BatchSimulation.generate draws paths with
+    monkeypatch.setattr(sim_module, "generate_trial",
                         lambda w, seed, k: calls.append(k) or real(w, seed, k))
     rows = run_study(study(world, 4, names=("vispoly", "arc", "s2c")), tmp_path / "one",
                      workers=1, slots=2)
     assert sorted(calls) == [0, 1, 2, 3]  # not once per controller
     assert len(rows) == 12 and all(r["status"] == "ok" for r in rows)
-    monkeypatch.setattr(walker.paths, "generate_trial", real)
+    monkeypatch.setattr(sim_module, "generate_trial", real)
     alone = [run_study(study(world, 4, names=(n,)), tmp_path / n, workers=1, slots=2)
              for n in ("vispoly", "arc", "s2c")]
     assert comparable(rows) == comparable(sorted((r for a in alone for r in a),

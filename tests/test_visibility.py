@@ -10,11 +10,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 import pytest
 import shapely
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
+from numba import njit
 from shapely.geometry import LineString, Point, Polygon
 
 from walker.geometry.visibility import (

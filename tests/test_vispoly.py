@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import box, env, make_world, moving
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from conftest import box, env, make_world, moving
 
 from walker.controllers import CONTROLLERS, make_controller
 from walker.controllers.vispoly import VisPoly, explain_frame

@@ -18,6 +18,7 @@ The front door:
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -119,7 +120,9 @@ def simulate(
     Returns
     -------
     list of TrialResult
-        One per path, with ``status`` ``"ok"`` or why the trial did not finish.
+        One per path (and user), with ``status`` ``"ok"`` or why the trial did not finish; the
+        controller is labelled as in ``trials.csv``: its name, then the parameters and reset
+        policy set here (``vispoly[bisector=angular]``).
     """
     if not isinstance(world, World):
         world = load_world(world)
@@ -137,4 +140,7 @@ def simulate(
                          users=users, rng=rng, arithmetic=arithmetic)
     sim = BatchSimulation(world, ctrl, pol, seed=seed, n_slots=max(1, min(slots, len(indices))),
                           options=options)
-    return sorted(sim.run(indices), key=lambda r: (indices.index(r.path), r.user))
+    results = sorted(sim.run(indices), key=lambda r: (indices.index(r.path), r.user))
+    # labelled as in trials.csv (e.g. vispoly[bisector=angular]): the same rows on every route
+    return [r if r.controller == spec.label else dataclasses.replace(r, controller=spec.label)
+            for r in results]

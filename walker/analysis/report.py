@@ -61,6 +61,8 @@ class Descriptive:
     mean: float
     q1: float
     q3: float
+    total: float = float("nan")
+    """The sum over the paths (e.g. all the resets of a run)."""
 
     @property
     def iqr(self) -> float:
@@ -120,7 +122,8 @@ def _describe(name: str, x: np.ndarray) -> Descriptive:
     q1, med, q3 = np.percentile(x, [25, 50, 75])
     tmean = stats.trimmed_mean(x, 0.2) if len(x) >= 2 else float(x[0])
     return Descriptive(controller=name, n=len(x), median=float(med), trimmed_mean=tmean,
-                       mean=float(np.mean(x)), q1=float(q1), q3=float(q3))
+                       mean=float(np.mean(x)), q1=float(q1), q3=float(q3),
+                       total=float(np.sum(x)))
 
 
 def _too_few(n_ok: int, n_controllers: int, tr: float) -> str:

@@ -265,12 +265,13 @@ def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) 
                      slots=args.slots, progress=progress_bar(label))
     labels = [c.label for c in study.controllers]
     comps = write_compare(rows, out, labels, metrics=metrics, paper=paper)
+    from walker.analysis.stats import format_anova
+
     for c in comps:
         meds = ", ".join(f"{d.controller} {d.median:g}" for d in c.descriptive["resets"])
+        totals = ", ".join(f"{d.controller} {d.total:g}" for d in c.descriptive["resets"])
         a = c.anova["resets"]
-        from walker.analysis.stats import format_anova
-
-        print(f"{c.world}: median resets {meds or '-'}; {c.n_paths} paired "
+        print(f"{c.world}: median resets {meds or '-'}; total {totals or '-'}; {c.n_paths} paired "
               f"path{'' if c.n_paths == 1 else 's'}"
               + (f" ({c.n_failed} excluded)" if c.n_failed else "")
               + (f"; {format_anova(a)}" if a else f"; no statistics: {c.note}"))

@@ -188,8 +188,6 @@ def _run_task(task: _Task) -> list[TrialResult]:
     """Run one task; a failure becomes failed results (with the reason), never a lost study."""
     import time
 
-    from walker.paths import generate_group, generate_trial
-
     world = _load(task.bundle, task.variant)
     trials, generation_s = [], []
     out: list[TrialResult] = []
@@ -204,9 +202,8 @@ def _run_task(task: _Task) -> list[TrialResult]:
             else:
                 while len(trials) < len(task.paths):  # generated once, for the first controller
                     t0 = time.perf_counter()
-                    k = task.paths[len(trials)]
-                    trials.append(generate_trial(world, task.seed, k) if users == 1
-                                  else generate_group(world, task.seed, k, users))
+                    # sim.generate: the path as the run's options draw it (rng, arithmetic)
+                    trials.append(sim.generate(task.paths[len(trials)]))
                     generation_s.append(time.perf_counter() - t0)
                 share = dict(zip(task.paths, generation_s, strict=True))
                 # as if generated for this controller: wall_time_s includes its path's generation

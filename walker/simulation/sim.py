@@ -289,10 +289,11 @@ class BatchSimulation:
         if users > 1 and path_rng(world) == "c_rand":
             raise ConfigError("rng 'c_rand' draws the paths of one user (the authors' simulator "
                               f"has one); got {users} users")
-        if rules != world.rules:
-            world = dataclasses.replace(world, rules=rules)
         if users != world.user.count:
             world = dataclasses.replace(world, user=dataclasses.replace(world.user, count=users))
+        self.path_world = world
+        """The world its paths are drawn from (:meth:`generate`): the world with the run's options
+        applied, without the other users' bodies that :attr:`world`'s physical room holds."""
         if users > 1:  # the other users' bodies join each user's physical world
             world = dataclasses.replace(
                 world, physical=world.physical.with_users(users - 1, world.user.radius_m))
@@ -603,10 +604,19 @@ class BatchSimulation:
         indices = [int(i) for i in path_indices]
         if getattr(self.controller, "carries_memory", False):
             return iter(_chain_results(self, indices))
+        return self.run_trials(self.generate(i) for i in indices)
+
+    def generate(self, path_index: int) -> TrialPath | list[TrialPath]:
+        """Trial ``path_index``'s start poses and virtual path(s), as this simulation walks them.
+
+        The one place where a trial's path is drawn: from :attr:`path_world`, the world with the
+        run's options applied (:meth:`SimOptions.world_for`: a forced ``rng`` and arithmetic), so
+        every route (:func:`walker.simulate`, studies, worker processes, Dask workers, resumed
+        runs, pictures) walks the same path. One :class:`TrialPath`, or one per user.
+        """
         if self.users == 1:
-            return self.run_trials(generate_trial(self.world, self.seed, i) for i in indices)
-        return self.run_trials(generate_group(self.world, self.seed, i, self.users)
-                               for i in indices)
+            return generate_trial(self.path_world, self.seed, path_index)
+        return generate_group(self.path_world, self.seed, path_index, self.users)
 
     def run_trials(self, trials: Iterable[TrialPath | Sequence[TrialPath]]
                    ) -> Iterator[TrialResult]:
@@ -876,8 +886,7 @@ def _chain_results(sim: BatchSimulation, indices: list[int]) -> list[TrialResult
         one._carry = chain.memory
         wanted = set(indices)
         start = len(chain.results)
-        for r in one.run_trials(generate_trial(sim.world, sim.seed, k)
-                                for k in range(start, need + 1)):
+        for r in one.run_trials(one.generate(k) for k in range(start, need + 1)):
             if trace and r.path not in wanted:
                 r = dataclasses.replace(r, trace=None, moving_trace=None)
             chain.results.append(r)
