@@ -58,14 +58,9 @@ def main() -> None:
 
     sim = S.BatchSimulation(world, ctrl, policy, seed=0, n_slots=args.slots, options=options)
     list(sim.run(range(2)))  # compile and warm up
-    if args.users == 1:
-        trials = [S.generate_trial(world, 0, i) for i in range(args.paths)]
-    else:
-        from walker.paths import generate_group
-
-        trials = [generate_group(world, 0, i, args.users) for i in range(args.paths)]
+    trials = [sim.generate(i) for i in range(args.paths)]
     for name in ("prepare_frame", "advance_moving", "place_moving", "apply_motion",
-                 "finish_frame", "start_resets"):
+                 "undo_frame", "end_frame", "start_resets"):
         setattr(S.K, name, timed(name, getattr(K, name)))
     S.F.run_frames = timed("fused frames (compiled)", F.run_frames)
     ctrl.decide = timed(f"controller ({args.controller})", ctrl.decide)

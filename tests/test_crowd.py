@@ -420,8 +420,8 @@ def test_contact_with_a_moving_obstacle_ends_the_frame_it_ends():
     for x in (3.0, 1.1, 0.8, 3.0, 3.0, 3.0, 1.1, 3.0):  # the 8-gon reaches x - 0.5 (vertex 4)
         new = np.array([[[x, 0.0]]])
         bs.step(user, user, 0.05, old, new)
-        t, o = bs.contacts()
-        got.append((bool(t[0]), bool(o[0])))
+        c = bs.contacts()
+        got.append((bool(c.buffer[0]), bool(c.body_moving[0])))
         old = new
     # no contact lingers after the bodies separate (pymunk's default persistence is 3 steps)
     assert got == [(False, False), (True, False), (True, True), (False, False), (False, False),

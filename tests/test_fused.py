@@ -3,8 +3,8 @@
 Every trials.csv column but the wall time must be equal, bit for bit, between
 ``SimOptions(fused=True)`` and ``SimOptions(fused=False)``: static worlds under the authors' rules
 (Exp 1) and walker's whole-body rules, virtual moving obstacles (Exp 4) and a physical one,
-several users in one room, one
-trial alone and several in lockstep.
+moving obstacles wider than the body that hold its centre (a cart in the lab, buses in a virtual
+street), several users in one room, one trial alone and several in lockstep.
 """
 
 from __future__ import annotations
@@ -56,6 +56,9 @@ def _same(a, b):
     ("exp4", 2, None, False),
     ("pedestrian", 2, None, False),
     ("exp2", 1, 3, False),
+    ("cart", 2, None, False),  # a body inside a moving obstacle wider than itself
+    ("cart", 2, 2, False),
+    ("bus", 2, None, False),  # ... a virtual one, passing at 15-20 m/s
 ])
 def test_fused_equals_frame_by_frame(controller, name, slots, users, hull):
     world = load_world(bundled_world(name))

@@ -1,4 +1,4 @@
-"""pymunk contacts: the buffer sensor and the hull, per slot (docs/model.md#facing)."""
+"""pymunk contacts: the buffer sensor and the body, per slot (docs/model.md#contact-truth)."""
 
 from __future__ import annotations
 
@@ -18,11 +18,13 @@ def space(n_slots, with_moving=False):
 
 
 def contacts(bs, xy, mov=None):
+    """(buffer touches, body overlaps) of every slot after a step to ``xy``."""
     xy = np.asarray(xy, dtype=float)
     k = bs.n_moving
     mov = np.zeros((len(xy), k, 2)) if mov is None else np.asarray(mov, dtype=float)
     bs.step(np.zeros_like(xy), xy, 0.05, mov, mov)
-    return bs.contacts()
+    c = bs.contacts()
+    return c.buffer, c.body_static | c.body_moving
 
 
 @pytest.mark.parametrize(
@@ -66,36 +68,56 @@ def test_moving_obstacle_touches_only_its_own_slot():
     assert o.tolist() == [True, False, False]
 
 
-def test_without_a_hull_only_the_buffer_reports():
-    # the physical space of a default run has no hull (walker.simulation.sim.SimOptions.hull_check is off)
+def test_static_and_moving_overlaps_are_told_apart():
+    bs, _ = space(2, with_moving=True)
+    bs.step(np.zeros((2, 2)), np.array([[4.6, 0.0], [3.0, 3.2]]), 0.05,
+            np.array([[[3.0, 3.0]], [[3.0, 3.0]]]), np.array([[[3.0, 3.0]], [[3.0, 3.0]]]))
+    c = bs.contacts()
+    assert c.body_static.tolist() == [True, False]
+    assert c.body_moving.tolist() == [False, True]
+    assert c.buffer.tolist() == [True, True]
+
+
+@pytest.mark.parametrize(("x", "y"), [(0.0, 0.0), (0.9, -0.9), (7.0, 0.0), (0.0, -300.0)])
+def test_a_body_inside_an_obstacle_or_beyond_a_wall_is_in_contact(x, y):
+    """The static geometry is solid: a centre deep inside an obstacle (the 2 m box) or outside
+    the boundary overlaps it, though it is farther than the radius from every edge."""
     e = Environment(env(box(-5, -5, 5, 5).tolist(), [box(-1, -1, 1, 1)]))
-    bs = BatchSpace(e, 3, hull_radius_m=None, buffer_radius_m=0.7)
-    t, o = contacts(bs, [[4.51, 0.0], [4.9, 0.0], [4.0, 0.0]])
-    assert t.tolist() == [True, True, False]
-    assert not o.any()
+    bs = BatchSpace(e, 1, hull_radius_m=0.1, buffer_radius_m=0.2)
+    bs.place(np.array([[x, y]]), np.zeros((1, 0, 2)), 0.05)
+    c = bs.contacts()
+    assert c.body_static[0] and c.buffer[0] and not c.body_moving[0]
+
+
+def test_a_body_inside_a_wide_moving_obstacle_is_in_contact():
+    e = Environment(env(box(-5, -5, 5, 5).tolist(), moving=[moving([[0.0, 0.0]], radius=2.0)]))
+    bs = BatchSpace(e, 1, hull_radius_m=0.5, buffer_radius_m=0.7)
+    bs.place(np.array([[0.2, 0.1]]), np.array([[[0.0, 0.0]]]), 0.05)
+    c = bs.contacts()
+    assert c.body_moving[0] and c.buffer[0] and not c.body_static[0]
 
 
 def test_no_contact_lingers_after_separation():
     # pymunk keeps an arbiter collision_persistence steps (default 3); contacts must end at once
     bs, _ = space(1)
-    got = [tuple(bool(a[0]) for a in contacts(bs, [[x, 0.0]])) for x in (0.0, 4.4, 4.6, 3.0, 3.0)]
+    got = [tuple(bool(a[0]) for a in contacts(bs, [[x, 0.0]])) for x in (-3.0, 4.4, 4.6, 3.0, 3.0)]
     assert got == [(False, False), (True, False), (True, True), (False, False), (False, False)]
 
 
 @pytest.mark.parametrize("target", ["wall", "corner", "moving edge", "moving vertex"])
 def test_a_contact_needs_the_body_within_its_radius(target):
-    """What the fused loop's virtual margin relies on (walker.defaults.VIRTUAL_CONTACT_MARGIN_M):
-    pymunk reports the hull's overlap only within its radius, also in the step right after an
-    overlap, down to a gap of 1e-12 m, at coordinates away from the origin."""
+    """What the fused loop's margin relies on (walker.defaults.CONTACT_MARGIN_M): pymunk reports
+    the body's overlap exactly within its radius, also in the step right after an overlap, down
+    to a gap of 1e-12 m either way, at coordinates away from the origin."""
     import math
 
-    from walker.defaults import VIRTUAL_CONTACT_MARGIN_M
+    from walker.defaults import CONTACT_MARGIN_M
 
     off = np.array([350.0, -120.0])
     spec = env((box(-5, -5, 5, 5) + off).tolist(), [(box(-1, -1, 1, 1) + off).tolist()],
                [moving([(off + 3.0).tolist()])])
     e = Environment(spec)
-    bs = BatchSpace(e, 1, hull_radius_m=0.5, buffer_radius_m=None)
+    bs = BatchSpace(e, 1, hull_radius_m=0.5, buffer_radius_m=0.7)
     mov = np.array([[off + 3.0]])
     # a unit direction away from the nearest feature and the feature's distance from `base`
     base, u = {
@@ -107,8 +129,9 @@ def test_a_contact_needs_the_body_within_its_radius(target):
         "moving vertex": (off + [3.5, 3.0], np.array([1.0, 0.0])),
     }[target]
     old = base + 0.4 * u
-    for gap in (-1e-3, 1e-12, -1e-9, VIRTUAL_CONTACT_MARGIN_M, -1e-3, 1e-9, 1e-12):
+    for gap in (-1e-3, 1e-12, -1e-9, CONTACT_MARGIN_M, -1e-3, 1e-9, 1e-12, -1e-12):
         new = base + (0.5 + gap) * u
         bs.step(np.array([old]), np.array([new]), 0.05, mov, mov)
-        assert bool(bs.contacts()[1][0]) == (gap < 0), gap
+        c = bs.contacts()
+        assert bool(c.body_static[0] or c.body_moving[0]) == (gap < 0), gap
         old = new

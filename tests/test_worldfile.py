@@ -60,6 +60,8 @@ BUNDLED = {
     "exp4-17x12.yaml": ([4, 4, 4, 4], [4], 0, 4),
     "pedestrian.yaml": ([4], [4, 4, 4, 4, 4], 1, 0),
     "empty-square.yaml": ([4], [4], 0, 0),
+    "cart.yaml": ([4], [4, 4, 4, 4], 1, 0),
+    "bus.yaml": ([4], [4], 0, 2),
 }
 
 

@@ -38,7 +38,7 @@ __all__ = [
     "NO_HIT_DISTANCE_M",
     "R2FD_DIRECTIONS",
     "INDEX_MIN_STATIC_EDGES",
-    "VIRTUAL_CONTACT_MARGIN_M",
+    "CONTACT_MARGIN_M",
     "R2FD_FACING_EPS",
     "VIRTUAL_PAUSE_EXTRA_FRAMES",
     "PHYSICAL_PAUSE_EXTRA_FRAMES",
@@ -326,12 +326,14 @@ CENTER_TOLERANCE_M = 1e-4
 NO_HIT_DISTANCE_M = 3.4028235e38
 """Distance reported by a ray cast that hits nothing (float32 max, docs/model.md#geometry)."""
 
-VIRTUAL_CONTACT_MARGIN_M = 1e-6
-"""The fused loop steps the virtual space in a frame only where the body's centre is within its
-radius + this of a virtual edge (docs/model.md#fused-loop): pymunk reports a circle's contact
-only within its radius (none at 1e-12 m beyond, also right after a contact:
-tests/test_physics.py), so this margin covers the rounding between a pose and pymunk's body by
-orders of magnitude for any coordinates below 10^8 m."""
+CONTACT_MARGIN_M = 1e-6
+"""Where the centre's signed distance to geometry is within this of a circle's radius, only
+pymunk can tell whether the circle touches it, and the fused loop steps the space
+(docs/model.md#fused-loop); farther in or out the answer is certain. pymunk reports a circle's
+contact exactly within its radius (none at 1e-12 m beyond, also right after a contact:
+tests/test_physics.py), so this margin covers the rounding of both distance computations and of
+pymunk's positions by orders of magnitude for any coordinates below 10^8 m
+(tests/test_contacts.py compares the two every frame)."""
 INDEX_MIN_STATIC_EDGES = 150
 """Environments with at least this many static edges answer visibility polygons, ray casts and
 nearest-edge queries through :mod:`walker.geometry.visindex` (same results); smaller ones keep the

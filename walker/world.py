@@ -36,6 +36,10 @@ from walker.types import (
 __all__ = ["Environment", "World", "ObjectKind", "regular_polygon", "place_moving_obstacles",
            "CENTER_CHOICES"]
 
+SOLID_FRAME_M = 1000.0
+"""How far beyond the boundary's bounding box the solid frame around a room reaches at least
+(:attr:`Environment.solid_pieces`)."""
+
 CENTER_CHOICES = ("room", "origin", "bbox")
 """Which point a controller or reset policy steers toward (see :meth:`Environment.named_center`):
 the room's centre (:attr:`Environment.center`), the world origin (the authors' hard-coded
@@ -174,6 +178,24 @@ class Environment:
             geom = geom.difference(shapely.union_all(self.obstacle_polygons))
         shapely.prepare(geom)
         return geom
+
+    @cached_property
+    def solid_pieces(self) -> tuple[np.ndarray, ...]:
+        """The solid around the free space as convex pieces, (3, 2) triangles with the rings'
+        own vertices: every static obstacle, and a frame from the boundary out to a box
+        :data:`SOLID_FRAME_M` or ten times the room's size (the larger) beyond it. pymunk's static
+        body holds them (:mod:`walker.simulation.physics`), so a user whose centre is inside an
+        obstacle or beyond a wall is in contact (docs/model.md#contact-truth)."""
+        x0, y0, x1, y1 = self.bounds
+        pad = max(SOLID_FRAME_M, 10.0 * max(x1 - x0, y1 - y0))
+        frame = Polygon(shapely.box(x0 - pad, y0 - pad, x1 + pad, y1 + pad).exterior.coords,
+                        [self.spec.boundary])
+        pieces = []
+        for solid in (frame, *self.obstacle_polygons):
+            for tri in shapely.constrained_delaunay_triangles(solid).geoms:
+                if tri.area > 0.0:
+                    pieces.append(_readonly(np.asarray(tri.exterior.coords[:3], dtype=np.float64)))
+        return tuple(pieces)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:

@@ -117,6 +117,7 @@ __all__ = [
     "index_visibility",
     "index_ray_cast",
     "index_clearance",
+    "index_free",
     "index_nearest_object",
     "orient_exact",
     "EngineIndex",
@@ -1029,6 +1030,16 @@ def index_clearance(px: float, py: float, ix: IndexArrays, segs: np.ndarray, n: 
         if d < best:
             best = d
     return best
+
+
+@njit(cache=True)
+def index_free(px: float, py: float, ix: IndexArrays, h: np.ndarray) -> bool:
+    """Whether p lies in the static free space: in the closure of a free triangle (outside the
+    grid: no). ``h`` is (16,) float64 scratch for the exact orientation test. Where p lies on an
+    edge between a free and a solid triangle the answer may be either; it is then on a wall, at
+    distance 0 from it (callers compare distances with a margin)."""
+    t = _first_triangle(px, py, ix, h)
+    return t >= 0 and ix.tri_free[t] == 1
 
 
 @njit(cache=True)

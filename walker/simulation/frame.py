@@ -6,13 +6,18 @@
     advance_moving    moving obstacles: one step, or in step with the user's path entries
     controller.decide gains for the slots in normal mode (pre-update poses)
     apply_motion      new physical / virtual poses from the gains (docs/model.md#gains)
-    BatchSpace.step   pymunk moves every body; contacts are read after the step
-    finish_frame      undo (docs/model.md#contact), consume the entry, reset trigger (docs/model.md#facing)
+    BatchSpace.step   pymunk moves every body; its contacts are read after the step
+    undo_frame        undo (docs/model.md#contact) or consume the entry
+    (again)           a trial with an undone step: its contacts where its users end the frame
+    end_frame         contacts counted, the reset trigger (docs/model.md#facing)
     policy            reset directions for the slots whose reset starts this frame
     start_resets      the virtual 360° turn with the long-way physical turn (docs/model.md#reset-execution)
 
-All state lives in arrays over slots (see :class:`walker.simulation.sim.BatchState`); a kernel touches only
-slots with ``live[b]``.
+All state lives in arrays over slots (the attributes of
+:class:`walker.simulation.sim.BatchSimulation`, :class:`walker.simulation.fused.SlotArrays`); a
+kernel touches only slots with ``live[b]`` (or a mask it is given). The fused loop
+(:mod:`walker.simulation.fused`) runs the same kernels for many frames per call and steps pymunk
+only where :func:`classify` cannot tell pymunk's answer (docs/model.md#fused-loop).
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ from walker.geometry import (
     facing_normal,
     is_legal,
     nearest_object,
+    point_in_ring,
+    point_segment_distance,
     segments_intersect,
     signed_angle,
     wrap_angle,
@@ -39,6 +46,7 @@ from walker.geometry.float32 import (
     signed_angle_f32,
     virtual_turn_f32,
 )
+from walker.geometry.visindex import index_clearance, index_free
 from walker.world import ObjectKind
 
 __all__ = [
@@ -52,12 +60,21 @@ __all__ = [
     "advance_moving",
     "place_moving",
     "apply_motion",
-    "finish_frame",
     "start_resets",
     "record_metrics",
     "trigger_armed",
-    "would_trigger",
+    "trigger_fires",
+    "nearest_solid",
+    "signed_clearances",
+    "measure",
+    "classify",
+    "resolve",
+    "undo_frame",
+    "affected_groups",
+    "end_frame",
     "hold_path_synced",
+    "CONTACT_NAMES",
+    "N_CONTACTS",
     "METRIC_SLOTS",
     "TRACE_COLUMNS",
 ]
@@ -72,8 +89,11 @@ SYNC_USER = 2  # another user's body: the simulation puts it where that user is 
 TRACE_COLUMNS = (
     "frame", "t_s", "phys_x", "phys_y", "phys_heading_rad", "virt_x", "virt_y",
     "virt_heading_rad", "mode", "g_r", "g_t", "curvature_rad_per_s", "reset_started",
+    "contact_body_static", "contact_body_moving", "contact_buffer", "contact_virtual_body",
+    "contact_virtual_buffer",
 )
-"""Columns of a per-frame trace row; ``mode`` is 0 walk, 1 turn, 2 reset, 3 still."""
+"""Columns of a per-frame trace row; ``mode`` is 0 walk, 1 turn, 2 reset, 3 still; the
+``contact_*`` columns are pymunk's answers at the frame's end (1 or 0, :data:`CONTACT_NAMES`)."""
 
 
 @njit(cache=True)
@@ -323,74 +343,199 @@ def trigger_armed(mode, post_dyn, flag):
     return mode != MODE_RESET and post_dyn == 0 and not flag
 
 
-@njit(cache=True)
-def would_trigger(x, y, heading, segs, seg_obj, obj_kind, n_segs, trigger_m, corner_normal):
-    """The reset trigger's geometric test at ``(x, y)`` (docs/model.md#facing): the nearest
-    physical object is within ``trigger_m`` and the user heads into its nearest edge (heading·n <
-    0), or the object moves (a moving obstacle or another user). :func:`finish_frame` applies it
-    when the buffer touches geometry; it depends on nothing pymunk knows."""
-    obj, s, dist = nearest_object(x, y, segs, seg_obj, n_segs)
-    if obj >= 0 and dist <= trigger_m:
-        nx, ny = facing_normal(x, y, segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3], corner_normal)
-        facing = math.cos(heading) * nx + math.sin(heading) * ny < 0.0
-        return facing or obj_kind[obj] >= _MOVING  # a moving obstacle or another user
-    return False
+# --- contacts (docs/model.md#contact-truth) ---------------------------------------------------------
+C_BODY_STATIC = 0  # the body circle overlaps a wall or a static obstacle (physical)
+C_BODY_MOVING = 1  # ... a moving obstacle or another user's body (physical)
+C_BUFFER = 2  # the buffer circle touches anything (physical): what the reset trigger reads
+C_VIRTUAL_BODY = 3  # the body circle overlaps virtual geometry, moving obstacles included
+C_VIRTUAL_BUFFER = 4  # the buffer circle touches virtual geometry
+N_CONTACTS = 5
+CONTACT_NAMES = ("body_static", "body_moving", "buffer", "virtual_body", "virtual_buffer")
+"""pymunk's answers per frame and slot, in the column order of ``contact`` arrays."""
+ANSWER_NO = 0
+ANSWER_YES = 1
+ANSWER_ASK = 2  # only pymunk can tell (the fused loop then steps the space)
+D_STATIC, D_MOVING, D_VIRTUAL_STATIC, D_VIRTUAL_MOVING = 0, 1, 2, 3  # columns of ``dist``
 
 
 @njit(cache=True)
-def finish_frame(
-    live, mode, flag, post_dyn, cursor, n_entries, q_pos, q_len, from_path, entry, prev,
-    phys, virt, old_phys, old_virt, touch, body, corner_normal, radius_m, segs, seg_obj, obj_kind,
-    ring_xy, ring_off, n_segs, n_rings, n_static_segs, n_solid_segs, n_solid_rings, trigger_m,
-    frames, reset_frames, undone, vdist, pdist, stall, colliding, collisions, collision_frames,
-    clear_out, start, done,
+def moving_clearance(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings):
+    """The centre's signed distance to the nearest moving polygon (moving ring k's edges follow
+    the static ones in ring order): negative inside one, ``inf`` without any."""
+    dm = np.inf
+    e = n_static_segs
+    for k in range(n_static_rings, n_rings):
+        a = ring_off[k]
+        n = ring_off[k + 1] - a
+        d = clearance_range(px, py, segs, e, e + n)
+        if point_in_ring(px, py, ring_xy, a, a + n):
+            d = -d
+        if d < dm:
+            dm = d
+        e += n
+    return dm
+
+
+@njit(cache=True)
+def signed_clearances(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings):
+    """The centre's signed distances ``(static, moving)`` (docs/model.md#contact-truth): to the
+    static solid (walls and static obstacles) and to the nearest moving polygon
+    (:func:`moving_clearance`), negative where the centre is inside it (beyond a wall, inside an
+    obstacle or a moving polygon)."""
+    ds = clearance_range(px, py, segs, 0, n_static_segs)
+    if not is_legal(px, py, ring_xy, ring_off, n_static_rings):
+        ds = -ds
+    return ds, moving_clearance(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings,
+                                n_rings)
+
+
+@njit(cache=True)
+def measure(sel, xy, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings, use_index,
+            ix, h, dist, col):
+    """:func:`signed_clearances` of the slots with ``sel[b]`` at ``xy[b]`` into ``dist[b, col]``
+    and ``dist[b, col + 1]``; with ``use_index`` the static part through the visibility index
+    (a big world, docs/visindex.md#engine; the same distances; ``h`` its exact-arithmetic
+    scratch)."""
+    for b in range(sel.shape[0]):
+        if not sel[b]:
+            continue
+        px = xy[b, 0]
+        py = xy[b, 1]
+        if use_index:
+            ds = index_clearance(px, py, ix, segs[b], n_static_segs)
+            if not index_free(px, py, ix, h):
+                ds = -ds
+            dist[b, col] = ds
+            dist[b, col + 1] = moving_clearance(px, py, segs[b], ring_xy[b], ring_off,
+                                                n_static_segs, n_static_rings, n_rings)
+        else:
+            dist[b, col], dist[b, col + 1] = signed_clearances(
+                px, py, segs[b], ring_xy[b], ring_off, n_static_segs, n_static_rings, n_rings)
+
+
+@njit(cache=True, inline="always")
+def _answer(s, radius, margin):
+    if s < radius - margin:
+        return ANSWER_YES
+    if s > radius + margin:
+        return ANSWER_NO
+    return ANSWER_ASK
+
+
+@njit(cache=True)
+def classify(sel, dist, radius_m, buffer_m, margin_m, code, need):
+    """What pymunk would answer (docs/model.md#fused-loop), for the slots with ``sel[b]``, from the
+    signed distances ``dist``: a circle of radius R around the centre overlaps what lies at signed
+    distance s when s < R; :data:`ANSWER_YES` where s < R − ``margin_m``, :data:`ANSWER_NO` where
+    s > R + ``margin_m``, :data:`ANSWER_ASK` between (pymunk decides). ``need[0]`` / ``need[1]``
+    are set when some physical / virtual answer is :data:`ANSWER_ASK`."""
+    need[0] = False
+    need[1] = False
+    for b in range(sel.shape[0]):
+        if not sel[b]:
+            continue
+        ps = dist[b, D_STATIC]
+        pm = dist[b, D_MOVING]
+        vs = min(dist[b, D_VIRTUAL_STATIC], dist[b, D_VIRTUAL_MOVING])
+        code[b, C_BODY_STATIC] = _answer(ps, radius_m, margin_m)
+        code[b, C_BODY_MOVING] = _answer(pm, radius_m, margin_m)
+        code[b, C_BUFFER] = _answer(min(ps, pm), buffer_m, margin_m)
+        code[b, C_VIRTUAL_BODY] = _answer(vs, radius_m, margin_m)
+        code[b, C_VIRTUAL_BUFFER] = _answer(vs, buffer_m, margin_m)
+        for i in range(C_VIRTUAL_BODY):
+            if code[b, i] == ANSWER_ASK:
+                need[0] = True
+        for i in range(C_VIRTUAL_BODY, N_CONTACTS):
+            if code[b, i] == ANSWER_ASK:
+                need[1] = True
+
+
+@njit(cache=True)
+def resolve(sel, code, pymunk, contact):
+    """The contacts of the slots with ``sel[b]``: the certain answers of ``code``, pymunk's
+    (``pymunk``, written by the caller after stepping the space) where it said ASK."""
+    for b in range(sel.shape[0]):
+        if not sel[b]:
+            continue
+        for i in range(N_CONTACTS):
+            c = code[b, i]
+            contact[b, i] = pymunk[b, i] if c == ANSWER_ASK else c == ANSWER_YES
+
+
+@njit(cache=True)
+def nearest_solid(px, py, segs, seg_obj, n_segs, ring_xy, ring_off, n_static_segs, n_static_rings,
+                  n_rings):
+    """The nearest physical object to p, containment first: ``(object, segment, distance)``.
+
+    A moving polygon whose inside holds p is the nearest (distance 0, its nearest edge): a body
+    inside a moving obstacle wider than itself is farther than its radius from every edge, yet in
+    contact (docs/model.md#contact-truth). Otherwise :func:`walker.geometry.nearest_object`."""
+    e = n_static_segs
+    for k in range(n_static_rings, n_rings):
+        a = ring_off[k]
+        n = ring_off[k + 1] - a
+        if point_in_ring(px, py, ring_xy, a, a + n):
+            best_s = e
+            best_d = np.inf
+            for i in range(e, e + n):
+                d = point_segment_distance(px, py, segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3])
+                if d < best_d:
+                    best_d = d
+                    best_s = i
+            return seg_obj[best_s], best_s, 0.0
+        e += n
+    return nearest_object(px, py, segs, seg_obj, n_segs)
+
+
+@njit(cache=True)
+def trigger_fires(x, y, heading, segs, seg_obj, obj_kind, n_segs, ring_xy, ring_off,
+                  n_static_segs, n_static_rings, n_rings, corner_normal):
+    """The reset trigger's rule once the buffer touches physical geometry (docs/model.md#facing):
+    the nearest object (:func:`nearest_solid`) moves (a moving obstacle or another user), or the
+    user heads into its nearest edge (heading·n < 0, n its facing normal)."""
+    obj, s, _ = nearest_solid(x, y, segs, seg_obj, n_segs, ring_xy, ring_off, n_static_segs,
+                              n_static_rings, n_rings)
+    if obj < 0:
+        return False
+    if obj_kind[obj] >= _MOVING:  # a moving obstacle or another user
+        return True
+    nx, ny = facing_normal(x, y, segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3], corner_normal)
+    return math.cos(heading) * nx + math.sin(heading) * ny < 0.0
+
+
+@njit(cache=True)
+def undo_frame(
+    live, flag, cursor, q_pos, from_path, entry, prev, phys, virt, old_phys, old_virt, contact,
+    dist, body, segs, ring_xy, ring_off, n_static_segs, n_solid_segs, n_solid_rings, frames,
+    undone, vdist, pdist, stall, bad_out,
 ):
-    """After the physics step: undo, consume, trigger, count contact (docs/model.md#contact).
+    """After the physics step, part one: undo or consume (docs/model.md#contact).
 
-    * Undo (poses restored, entry kept, a reset flagged). ``body`` (the default rules): a step at
-      whose end the body circle of ``radius_m`` overlaps a wall or a static obstacle (or whose
-      centre path crosses one of their edges); moving obstacles never undo a step, since undoing
-      it cannot move the user out of their way (docs/model.md#contact). Otherwise the authors'
-      check: the centre path crosses an edge or the centre ends at an illegal position (inside a
-      wall or any obstacle, moving ones included: the first ``n_solid_segs`` edges and
-      ``n_solid_rings`` rings). Other users' bodies, which come last, never undo a step.
-    * A reset flagged in an earlier frame starts now (``start[b]``): the user has taken one more
-      step first, as in the authors' loop. A reset forced by an undo starts in the undo frame
-      itself, from the restored pose: the authors' pose update sets the trigger flag and their
-      collision handling, later in the same frame, consumes it (``user::step`` in pasumi@c942b8e
-      src/user.cpp runs ``state.step`` then ``handle_collisions``; the flag's setter is called
-      ``trigger_reset_on_next_step``, but the reset starts in the same frame).
-      (In reset mode, possible only with moving obstacles, the flag still waits for the reset to
-      end; the authors would restart the reset.)
-    * Otherwise, when the buffer touches physical geometry (pymunk sensor contact) the nearest
-      physical object decides: within ``trigger_m`` and the user heading into its nearest edge
-      (heading·n < 0, n its facing normal: from the nearest point with ``corner_normal``, else the
-      edge line's), or the object moving (a moving obstacle or another user), flags a reset for
-      the next frame.
-    * Contact: ``colliding[b]`` is whether the body overlaps any physical geometry (moving
-      obstacles included) at the end of the frame; ``collision_frames`` counts such frames and
-      ``collisions`` the runs of them (contact events); ``clear_out[b]`` is the centre's distance
-      to that geometry.
-    * ``done[b]`` when the path and the reset queue are exhausted.
-    * ``stall[b]`` counts resets since the user last advanced along the path (a watchdog).
+    * Undo (poses restored, entry kept, a reset flagged; ``bad_out[b]``). ``body`` (the default
+      rules): a step at whose end the body circle overlaps a wall or a static obstacle
+      (``contact[b, C_BODY_STATIC]``, pymunk's answer) or whose centre path crosses one of their
+      edges; moving obstacles never undo a step, since undoing it cannot move the user out of
+      their way. Otherwise the authors' check: the centre path crosses an edge or the centre ends
+      at an illegal position (inside a wall or any obstacle, moving ones included: the first
+      ``n_solid_segs`` edges and ``n_solid_rings`` rings). Other users' bodies, which come last,
+      never undo a step.
+    * Otherwise the entry is consumed, the distances walked grow, and ``stall[b]`` (resets since
+      the user last advanced along the path, a watchdog) restarts.
     """
     for b in range(live.shape[0]):
-        start[b] = False
-        done[b] = False
+        bad_out[b] = False
         if not live[b]:
             continue
-        flagged_before = flag[b]
         px = phys[b, 0]
         py = phys[b, 1]
         ox = old_phys[b, 0]
         oy = old_phys[b, 1]
         moved = px != ox or py != oy
-        clear_static = 0.0
         if body:
-            clear_static = clearance_range(px, py, segs[b], 0, n_static_segs)
-            bad = clear_static < radius_m
+            bad = contact[b, C_BODY_STATIC]
             # the centre can have crossed an edge only if that edge is within the step's length
-            n_cross = n_static_segs if moved and math.hypot(px - ox, py - oy) >= clear_static else 0
+            n_cross = n_static_segs if moved and math.hypot(px - ox, py - oy) >= dist[
+                b, D_STATIC] else 0
         else:
             bad = not is_legal(px, py, ring_xy[b], ring_off, n_solid_rings)
             n_cross = n_solid_segs if moved else 0
@@ -406,6 +551,7 @@ def finish_frame(
                 virt[b, i] = old_virt[b, i]
             flag[b] = True
             undone[b] += 1
+            bad_out[b] = True
         else:
             if from_path[b]:
                 cursor[b] += 1
@@ -418,24 +564,72 @@ def finish_frame(
             prev[b, 1] = entry[b, 1]
             prev[b, 2] = entry[b, 2]
         frames[b] += 1
-        fx = phys[b, 0]
-        fy = phys[b, 1]
-        if body and not bad:
-            c = min(clear_static, clearance_range(fx, fy, segs[b], n_static_segs, n_segs))
-        else:
-            c = clearance_range(fx, fy, segs[b], 0, n_segs)
-        clear_out[b] = c
-        hit = c < radius_m
+
+
+@njit(cache=True)
+def affected_groups(live, bad, users, affected):
+    """``affected[b]``: a slot of a trial (its ``users`` consecutive slots) in which some user's
+    step was undone this frame; their end-of-frame state differs from the stepped one, so their
+    contacts are asked again there. True if any slot is."""
+    anyone = False
+    for g in range(0, live.shape[0], users):
+        hit = False
+        for b in range(g, g + users):
+            hit = hit or (live[b] and bad[b])
+        for b in range(g, g + users):
+            affected[b] = hit and live[b]
+        anyone = anyone or hit
+    return anyone
+
+
+@njit(cache=True)
+def end_frame(
+    live, mode, flag, post_dyn, q_pos, q_len, cursor, n_entries, phys, contact, dist,
+    corner_normal, segs, seg_obj, obj_kind, ring_xy, ring_off, n_segs, n_static_segs,
+    n_static_rings, n_rings, colliding, collisions, collision_frames, vcontacts, clear_out,
+    reset_frames, start, done,
+):
+    """After the physics step, part two: contacts at the frame's end, the reset trigger
+    (docs/model.md#contact-truth, docs/model.md#facing).
+
+    * Contact: ``colliding[b]`` is whether the body overlaps any physical geometry (moving
+      obstacles and other users included) at the end of the frame, pymunk's answer;
+      ``collision_frames`` counts such frames and ``collisions`` the runs of them (contact
+      events); ``vcontacts`` counts the frames whose body overlaps virtual geometry;
+      ``clear_out[b]`` is the centre's distance to physical geometry (0 inside it).
+    * A reset flagged in an earlier frame starts now (``start[b]``): the user has taken one more
+      step first, as in the authors' loop. A reset forced by an undo starts in the undo frame
+      itself, from the restored pose: the authors' pose update sets the trigger flag and their
+      collision handling, later in the same frame, consumes it (``user::step`` in pasumi@c942b8e
+      src/user.cpp runs ``state.step`` then ``handle_collisions``; the flag's setter is called
+      ``trigger_reset_on_next_step``, but the reset starts in the same frame).
+      (In reset mode, possible only with moving obstacles, the flag still waits for the reset to
+      end; the authors would restart the reset.)
+    * Otherwise, when the buffer touches physical geometry (pymunk's answer) and the trigger is
+      armed, :func:`trigger_fires` flags a reset for the next frame.
+    * ``done[b]`` when the path and the reset queue are exhausted.
+    """
+    for b in range(live.shape[0]):
+        start[b] = False
+        done[b] = False
+        if not live[b]:
+            continue
+        clear_out[b] = max(0.0, min(dist[b, D_STATIC], dist[b, D_MOVING]))
+        hit = contact[b, C_BODY_STATIC] or contact[b, C_BODY_MOVING]
         if hit:
             collision_frames[b] += 1
             if not colliding[b]:
                 collisions[b] += 1
         colliding[b] = hit
-        if (flagged_before or bad) and mode[b] != MODE_RESET:
+        if contact[b, C_VIRTUAL_BODY]:
+            vcontacts[b] += 1
+        if flag[b] and mode[b] != MODE_RESET:
             start[b] = True
             flag[b] = False
-        elif touch[b] and trigger_armed(mode[b], post_dyn[b], flag[b]) and would_trigger(
-                fx, fy, phys[b, 2], segs[b], seg_obj, obj_kind, n_segs, trigger_m, corner_normal):
+        elif contact[b, C_BUFFER] and trigger_armed(mode[b], post_dyn[b], flag[b]) and \
+                trigger_fires(phys[b, 0], phys[b, 1], phys[b, 2], segs[b], seg_obj, obj_kind,
+                              n_segs, ring_xy[b], ring_off, n_static_segs, n_static_rings,
+                              n_rings, corner_normal):
             flag[b] = True
         if mode[b] == MODE_RESET:
             reset_frames[b] += 1

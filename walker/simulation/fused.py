@@ -1,30 +1,29 @@
 """The fused frame loop: many frames per call into compiled code (docs/model.md#fused-loop).
 
 :meth:`walker.simulation.sim.BatchSimulation.step` runs one frame as a sequence of compiled kernel
-calls from Python. :func:`run_frames` runs the same kernels of :mod:`walker.simulation.frame`, in
-the same order and on the same arrays, for as many frames as it can without Python: until a reset
-starts or a trial ends (the reset policy and the results are Python's), or until a frame whose
-contacts pymunk has to decide. The controller is called through
-:func:`walker.observation.compiled_decide` on the state its ``compiled_state`` built.
+calls from Python and asks pymunk every contact. :func:`run_frames` runs the same kernels of
+:mod:`walker.simulation.frame`, in the same order and on the same arrays, for as many frames as it
+can without Python: until a reset starts or a trial ends (the reset policy and the results are
+Python's), or until a frame whose contacts only pymunk can decide. The controller is called
+through :func:`walker.observation.compiled_decide` on the state its ``compiled_state`` built.
 
-pymunk (:mod:`walker.simulation.physics`) answers two questions per frame and slot:
-
-* Does the reset buffer touch physical geometry? :func:`walker.simulation.frame.finish_frame`
-  reads that answer only when the trigger is armed and the trigger's own geometric test passes
-  at the new pose (``touch and trigger_armed(...) and would_trigger(...)``, both pure functions of
-  the state before the step). A frame needs the physical space only if some slot is in that case.
-* Does the body overlap virtual geometry (a virtual contact frame)? Only if the body's centre is
-  nearer than its radius to a virtual edge; a frame needs the virtual space if some slot's centre
-  is within radius + ``margin_m`` of one.
-
-For such a frame :func:`run_frames` stops after the pose update and returns
-:data:`NEED_PHYSICS` with ``need_p`` / ``need_v`` set; the caller steps the needed spaces exactly
-as ``step`` does, writes their contacts into ``touch`` / ``overlap`` and calls again with
-``resume=True`` to finish the frame. In every other frame the contacts that matter are false, as
-pymunk would report them, and pymunk is not stepped: its kinematic bodies are put at their old
-poses with the frame's velocity anew in every step, and with a collision persistence of one step no
-contact outlives the step it was found in, so the steps that run see exactly what they would have
-seen. The results are the same as ``step``'s, frame for frame (tests/test_fused.py).
+pymunk (:mod:`walker.simulation.physics`) gives five answers per frame and slot
+(:data:`walker.simulation.frame.CONTACT_NAMES`): does a circle of radius R (the body, or the body
+plus the reset buffer) around the user's centre overlap the geometry of one space. The geometry
+is solid (pymunk's static pieces and moving polygons), so the answer is whether the centre's
+signed distance s to it (negative inside: :func:`walker.simulation.frame.signed_clearances`) is
+below R. Where s < R − ``margin_m`` pymunk's answer is certainly yes, where s > R + ``margin_m``
+certainly no (the margin, 1 µm, covers the rounding of both computations and of pymunk's
+positions by orders of magnitude: ``walker.defaults.CONTACT_MARGIN_M``); only in between must the
+space be stepped (:func:`walker.simulation.frame.classify`). For such a frame :func:`run_frames`
+returns :data:`NEED_PHYSICS` with ``need`` set for the physical and the virtual space and
+``phase`` saying which state to ask about: 1, the frame's step (the caller steps the spaces as
+``step`` does); 2, the frame's end after an undone step (the caller puts the bodies there). The
+caller writes pymunk's answers into ``pymunk`` and calls again with ``resume`` = ``phase``; the
+loop takes them where it could not tell. A space that is not stepped keeps no state from one
+step to the next (its kinematic bodies are put at their poses anew in every step, and no contact
+outlives its step), so skipping it changes nothing. The results are the same as ``step``'s,
+frame for frame (tests/test_fused.py, tests/test_contacts.py).
 """
 
 from __future__ import annotations
@@ -39,28 +38,32 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from walker.geometry import clearance_range
-from walker.geometry.visindex import IndexArrays, index_clearance
+from walker.geometry.visindex import IndexArrays
 from walker.observation import compiled_decide
 from walker.simulation.frame import (
+    D_STATIC,
+    D_VIRTUAL_STATIC,
     advance_moving,
+    affected_groups,
     apply_motion,
-    finish_frame,
+    classify,
+    end_frame,
     hold_path_synced,
+    measure,
     place_moving,
     place_users,
     prepare_frame,
     record_metrics,
-    trigger_armed,
-    would_trigger,
+    resolve,
+    undo_frame,
 )
 
 __all__ = ["SlotArrays", "MovingArrays", "FrameConstants", "run_frames", "NEED_PHYSICS",
            "EVENT", "LIMIT"]
 
 NEED_PHYSICS = 0
-"""The current frame's contacts need pymunk: step the spaces of ``need_p`` / ``need_v``, then
-resume."""
+"""The current frame's contacts need pymunk: ask the spaces of ``need`` about the state of
+``phase``, write the answers into ``pymunk``, then resume with ``resume=phase``."""
 EVENT = 1
 """A frame finished in which a reset starts or a trial ends."""
 LIMIT = 2
@@ -112,16 +115,24 @@ class SlotArrays(NamedTuple):
     g_rot: np.ndarray
     g_trans: np.ndarray
     g_curv: np.ndarray
-    touch: np.ndarray
-    """(B,) the physical buffer's contacts of the frame being finished (written by the caller)."""
-    overlap: np.ndarray
-    """(B,) the virtual body's contacts of the frame being finished (written by the caller)."""
-    need_p: np.ndarray
-    """(B,) set with :data:`NEED_PHYSICS`: slots whose buffer contact decides the trigger."""
-    need_v: np.ndarray
-    """(B,) set with :data:`NEED_PHYSICS`: slots whose body may overlap virtual geometry."""
-    undone_before: np.ndarray
+    code: np.ndarray
+    """(B, N_CONTACTS) int64: what pymunk would answer (yes, no, ask) at the state classified."""
+    contact: np.ndarray
+    """(B, N_CONTACTS) bool: the frame's contacts (``walker.simulation.frame.CONTACT_NAMES``)."""
+    pymunk: np.ndarray
+    """(B, N_CONTACTS) bool: pymunk's answers, written by the caller after :data:`NEED_PHYSICS`."""
+    dist: np.ndarray
+    """(B, 4) float64: the centre's signed distances (``walker.simulation.frame.D_*`` columns)."""
+    bad: np.ndarray
+    """(B,) bool: the slot's step was undone this frame."""
+    affected: np.ndarray
+    """(B,) bool: a slot of a trial with an undone step this frame (its end state is asked)."""
     accepted: np.ndarray
+    need: np.ndarray
+    """(2,) bool, set with :data:`NEED_PHYSICS`: step the physical / the virtual space."""
+    phase: np.ndarray
+    """(1,) int64, set with :data:`NEED_PHYSICS`: 1, ask about the frame's step; 2, about its
+    end state (where undone steps put the users back)."""
 
 
 class MovingArrays(NamedTuple):
@@ -172,12 +183,17 @@ class FrameConstants(NamedTuple):
     n_segs: int
     n_rings: int
     n_static_segs: int
+    n_static_rings: int
     solid_segs: int
     solid_rings: int
-    v_n_segs: int
-    """Virtual edges pymunk's virtual space holds (moving obstacles included)."""
-    v_contact_m: float
-    """Centre distance below which the body may overlap virtual geometry: radius + margin."""
+    margin_m: float
+    """Where a signed distance is within this of a radius, pymunk decides the contact."""
+    v_ring_off: np.ndarray
+    v_n_static_segs: int
+    v_n_static_rings: int
+    v_n_rings: int
+    v_h: np.ndarray
+    """(16,) float64 scratch of the index's exact point location."""
     v_index: bool
     """Find the virtual clearance through the visibility index (a big virtual world:
     docs/visindex.md#engine)."""
@@ -230,57 +246,47 @@ def _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c):
 
 
 @njit(cache=True, inline="always")
-def _needs_physics(s, pm, vm, c):
-    """Set ``need_p`` / ``need_v`` for the frame just begun (see the module's docstring)."""
-    need = False
-    for b in range(s.live.shape[0]):
-        s.need_p[b] = False
-        s.need_v[b] = False
-        if not s.live[b]:
-            continue
-        if trigger_armed(s.mode[b], s.post_dyn[b], s.flag[b]) and would_trigger(
-                s.phys[b, 0], s.phys[b, 1], s.phys[b, 2], pm.segs[b], c.seg_obj, c.obj_kind,
-                c.n_segs, c.trigger_m, c.corner_normal):
-            s.need_p[b] = True
-            need = True
-        if c.v_index:  # a big virtual world: the nearest edge through the index's grid
-            near = index_clearance(s.virt[b, 0], s.virt[b, 1], c.v_ix, vm.segs[b], c.v_n_segs)
-        else:
-            near = clearance_range(s.virt[b, 0], s.virt[b, 1], vm.segs[b], 0, c.v_n_segs)
-        if near < c.v_contact_m:
-            s.need_v[b] = True
-            need = True
-    return need
+def _classify(s, sel, pm, vm, c):
+    """Measure and classify the contacts of the slots with ``sel``; True if pymunk must tell."""
+    measure(sel, s.phys, pm.segs, pm.ring_xy, c.ring_off, c.n_static_segs, c.n_static_rings,
+            c.n_rings, False, c.v_ix, c.v_h, s.dist, D_STATIC)
+    measure(sel, s.virt, vm.segs, vm.ring_xy, c.v_ring_off, c.v_n_static_segs,
+            c.v_n_static_rings, c.v_n_rings, c.v_index, c.v_ix, c.v_h, s.dist, D_VIRTUAL_STATIC)
+    classify(sel, s.dist, c.radius_m, c.trigger_m, c.margin_m, s.code, s.need)
+    return s.need[0] or s.need[1]
 
 
 @njit(cache=True, inline="always")
-def _finish(s, pm, vm, v_tracks, c):
-    """A frame after the pymunk step (``touch`` / ``overlap`` hold its contacts)."""
-    n = s.live.shape[0]
-    for b in range(n):
-        if s.overlap[b] and s.live[b]:
-            s.vcontacts[b] += 1
-        s.undone_before[b] = s.undone[b]
-    finish_frame(s.live, s.mode, s.flag, s.post_dyn, s.cursor, s.n_entries, s.q_pos, s.q_len,
-                 s.from_path, s.entry, s.prev, s.phys, s.virt, s.old_phys, s.old_virt, s.touch,
-                 c.body, c.corner_normal, c.radius_m, pm.segs, c.seg_obj, c.obj_kind, pm.ring_xy,
-                 c.ring_off, c.n_segs, c.n_rings, c.n_static_segs, c.solid_segs, c.solid_rings,
-                 c.trigger_m, s.frames, s.reset_frames, s.undone, s.vdist, s.pdist, s.stall,
-                 s.colliding, s.collisions, s.collision_frames, s.clear_now, s.start, s.done)
-    back = False
-    for b in range(n):
-        s.accepted[b] = s.undone[b] == s.undone_before[b]
-        back = back or not s.accepted[b]
-    record_metrics(s.live, s.decide, s.accepted, s.delta, s.g_rot, s.g_trans, s.g_curv, s.phys,
-                   s.clear_now, c.cx, c.cy, c.dt, s.acc)
+def _undo(s, pm, vm, v_tracks, c):
+    """A frame after its contacts: undo or consume, then the users and obstacles an undo put
+    back; True if some slot's end state must be asked anew (:func:`affected_groups`)."""
+    undo_frame(s.live, s.flag, s.cursor, s.q_pos, s.from_path, s.entry, s.prev, s.phys, s.virt,
+               s.old_phys, s.old_virt, s.contact, s.dist, c.body, pm.segs, pm.ring_xy,
+               c.ring_off, c.n_static_segs, c.solid_segs, c.solid_rings, s.frames, s.undone,
+               s.vdist, s.pdist, s.stall, s.bad)
     if c.users > 1:
         _place_others(s, pm, c, False)
-    if vm.k and back:
-        for b in range(n):
-            s.need_v[b] = not s.accepted[b]  # scratch: the slots put back
-        if hold_path_synced(s.need_v, s.cursor, vm.sync, vm.track_len, v_tracks, vm.centres):
-            place_moving(s.need_v, vm.centres, vm.radii, vm.sides, vm.segs, vm.ring_xy,
-                         vm.n_static_segs, vm.ring_static)
+    if not affected_groups(s.live, s.bad, c.users, s.affected):
+        return False
+    if vm.k and hold_path_synced(s.bad, s.cursor, vm.sync, vm.track_len, v_tracks, vm.centres):
+        place_moving(s.bad, vm.centres, vm.radii, vm.sides, vm.segs, vm.ring_xy,
+                     vm.n_static_segs, vm.ring_static)
+    return True
+
+
+@njit(cache=True, inline="always")
+def _finish(s, pm, c):
+    """The frame's end: contacts counted, the trigger, metrics; True on an event."""
+    n = s.live.shape[0]
+    end_frame(s.live, s.mode, s.flag, s.post_dyn, s.q_pos, s.q_len, s.cursor, s.n_entries,
+              s.phys, s.contact, s.dist, c.corner_normal, pm.segs, c.seg_obj, c.obj_kind,
+              pm.ring_xy, c.ring_off, c.n_segs, c.n_static_segs, c.n_static_rings, c.n_rings,
+              s.colliding, s.collisions, s.collision_frames, s.vcontacts, s.clear_now,
+              s.reset_frames, s.start, s.done)
+    for b in range(n):
+        s.accepted[b] = not s.bad[b]
+    record_metrics(s.live, s.decide, s.accepted, s.delta, s.g_rot, s.g_trans, s.g_curv, s.phys,
+                   s.clear_now, c.cx, c.cy, c.dt, s.acc)
     for b in range(n):
         if s.start[b] or (s.done[b] and s.live[b]):
             return True
@@ -339,30 +345,39 @@ def _compile_run_frames(stamp: str):
     def run_frames(cstate, s, entries, pm, p_tracks, vm, v_tracks, c, resume, max_frames):
         """Run frames of every live slot until an event: ``(code, frames finished)``.
 
-        ``code`` is :data:`NEED_PHYSICS` (a frame is begun and waits for its contacts; call
-        again with ``resume=True`` once ``touch`` / ``overlap`` hold them), :data:`EVENT` (the
-        last finished frame starts a reset or ends a trial) or :data:`LIMIT`.
+        ``code`` is :data:`NEED_PHYSICS` (a frame waits for pymunk's answers, ``phase`` says
+        which; call again with ``resume`` = ``phase`` once ``pymunk`` holds them), :data:`EVENT`
+        (the last finished frame starts a reset or ends a trial) or :data:`LIMIT`. ``resume`` 0
+        starts a new frame.
         """
         n = len(stamp) * 0  # the sources' digest is part of the cache key (_sources_stamp)
         # borrowed views: the caller keeps the arrays alive for the call, and numba's atomic
         # reference counting of them, at every call and tuple access, cost ~60 % of a frame
         cstate, s, entries, pm, p_tracks, vm, v_tracks, c = _borrowed(
             (cstate, s, entries, pm, p_tracks, vm, v_tracks, c))
-        if resume:
-            n += 1
-            if _finish(s, pm, vm, v_tracks, c):
-                return EVENT, n
-        while n < max_frames:
-            _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c)
-            if _needs_physics(s, pm, vm, c):
-                return NEED_PHYSICS, n
+        phase = resume
+        while True:
+            if phase == 0:
+                if n >= max_frames:
+                    return LIMIT, n
+                _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c)
+                if _classify(s, s.live, pm, vm, c):
+                    s.phase[0] = 1
+                    return NEED_PHYSICS, n
+                phase = 1
+            if phase == 1:
+                resolve(s.live, s.code, s.pymunk, s.contact)
+                if _undo(s, pm, vm, v_tracks, c) and _classify(s, s.affected, pm, vm, c):
+                    s.phase[0] = 2
+                    return NEED_PHYSICS, n
+                phase = 2
+            resolve(s.affected, s.code, s.pymunk, s.contact)
             for b in range(s.live.shape[0]):
-                s.touch[b] = False
-                s.overlap[b] = False
+                s.affected[b] = False
             n += 1
-            if _finish(s, pm, vm, v_tracks, c):
+            if _finish(s, pm, c):
                 return EVENT, n
-        return LIMIT, n
+            phase = 0
 
     return run_frames
 

@@ -1,26 +1,35 @@
 """pymunk spaces of a batch of trials (the only module that imports pymunk).
 
-Each environment is a pymunk space: its walls and static obstacles are segments on the static body,
-its moving obstacles are kinematic bodies carrying a regular polygon. Every trial slot of the batch
-has a user in each space: a kinematic circle of the user's radius (the *hull*; optional) and, in the
-physical space only, a second kinematic body carrying a sensor circle of radius + reset buffer (the
-*buffer*, docs/model.md#facing). Collision filters keep the slots apart: slot k's user touches the
-walls and slot k's moving obstacles only, so up to 31 slots share one space and any number of spaces
-run side by side.
+Each environment is a pymunk space. Its walls and static obstacles are on the static body, twice:
+their edges as segments, and the solid around the free space as convex pieces
+(:attr:`walker.world.Environment.solid_pieces`: the obstacles and a frame around the boundary).
+Its moving obstacles are kinematic bodies carrying a regular polygon the same two ways: its edges
+and its inside. Every trial slot of the batch has a user in each space: kinematic circles of the
+user's radius (the *body*) and of radius + reset buffer (the *buffer*, docs/model.md#facing)
+touch the edges, and a point at the user's centre (a circle of radius 0) touches the insides. A
+circle overlaps a solid exactly when it touches the solid's edges or its centre is inside it, so
+together they answer whether the body (or the buffer) overlaps geometry, also where the centre
+is inside an obstacle, beyond a wall or inside a moving polygon wider than the body. (The
+circles never meet the insides: pymunk's circle-polygon test reports contacts up to 1.4 radii
+beyond a polygon's vertex along the line of one of its edges, where the point's test and the
+circle-segment test are exact.) Collision filters keep the slots apart: slot k's user touches
+the static geometry and slot k's moving obstacles only, so up to 15 slots share one space and
+any number of spaces run side by side.
 
 The users are driven by velocity: before each step a body sits at its old position with velocity
-``(new - old) / dt``, so the space detects contacts at the new position. After the step
+``(new - old) / dt``, so the space detects contacts at the new position (:meth:`BatchSpace.step`);
+:meth:`BatchSpace.place` asks the same at given positions (a step of zero velocity). After the step
 :meth:`BatchSpace.contacts` reads every arbiter in one batch call (``pymunk.batch``) and reports,
-per slot, whether the buffer touches physical geometry (the reset trigger's contact,
-docs/model.md#facing) and whether the hull overlaps it (virtual contacts are counted; physically it
-is walker's optional stricter undo, :attr:`walker.simulation.sim.SimOptions.hull_check`; the authors
-check only the centre, docs/model.md#contact).
+per slot, pymunk's three answers (:class:`Contacts`): does the body overlap static geometry, does it
+overlap a moving obstacle (or another user), does the buffer touch anything. These are the
+contacts the frame loop counts and resets on (docs/model.md#contact-truth).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 import pymunk
@@ -29,22 +38,39 @@ from numba import njit
 
 from walker.world import Environment, regular_polygon
 
-__all__ = ["Role", "BatchSpace", "SLOTS_PER_SPACE"]
+__all__ = ["Role", "BatchSpace", "Contacts", "SLOTS_PER_SPACE"]
 
-SLOTS_PER_SPACE = 31
-"""Slots per pymunk space: one category bit each, bit 31 marks the walls."""
+SLOTS_PER_SPACE = 15
+"""Slots per pymunk space: two category bits each (edges, insides), two for the static ones."""
 
-_WALL_BIT = 1 << 31
-_ALL_SLOTS = _WALL_BIT - 1
+_EDGE_BITS = (1 << SLOTS_PER_SPACE) - 1  # bit k: slot k's circles and its moving edges
+_INSIDE_BITS = _EDGE_BITS << SLOTS_PER_SPACE  # bit 15 + k: slot k's centre and moving insides
+_WALL_BIT = 1 << 30
+_SOLID_BIT = 1 << 31
 
 
 class Role(IntEnum):
-    """What a kinematic body stands for."""
+    """What a body stands for."""
 
     HULL = 0
+    """The user's body circle (radius ``radius_m``)."""
     BUFFER = 1
+    """The reset-buffer sensor circle (radius + buffer)."""
     MOVING = 2
     STATIC = 3
+    CENTRE = 4
+    """A point at the user's centre: whether it is inside a solid."""
+
+
+class Contacts(NamedTuple):
+    """pymunk's contacts of each slot after the last step, boolean (B,) arrays."""
+
+    body_static: np.ndarray
+    """The body circle overlaps a wall or a static obstacle."""
+    body_moving: np.ndarray
+    """The body circle overlaps a moving obstacle or another user's body."""
+    buffer: np.ndarray
+    """The buffer circle touches anything (static or moving)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,15 +86,13 @@ class BatchSpace:
     Parameters
     ----------
     env : Environment
-        Geometry: walls and static obstacles go on each space's static body, moving obstacles
-        become kinematic bodies (one set per slot).
+        Geometry: the solid pieces go on each space's static body, moving obstacles become
+        kinematic bodies (one set per slot).
     n_slots : int
-    hull_radius_m : float or None
-        The user's radius; ``None`` for no hull (nothing then reports an overlap; the simulation
-        leaves the physical hull out unless :attr:`walker.simulation.sim.SimOptions.hull_check` asks for it).
-    buffer_radius_m : float or None
-        Radius of the reset-buffer sensor (radius + buffer); ``None`` for no buffer (the virtual
-        space: virtual geometry never triggers resets, docs/model.md#facing).
+    hull_radius_m : float
+        The user's radius (the body circle).
+    buffer_radius_m : float
+        Radius of the reset-buffer sensor: radius + buffer (docs/model.md#facing).
     """
 
     def __init__(
@@ -76,8 +100,8 @@ class BatchSpace:
         env: Environment,
         n_slots: int,
         *,
-        hull_radius_m: float | None,
-        buffer_radius_m: float | None,
+        hull_radius_m: float,
+        buffer_radius_m: float,
     ) -> None:
         self.n_slots = n_slots
         self.n_moving = len(env.moving_obstacles)
@@ -96,41 +120,55 @@ class BatchSpace:
         self._stride = layout.float_stride
         for first in range(0, n_slots, SLOTS_PER_SPACE):
             slots = range(first, min(first + SLOTS_PER_SPACE, n_slots))
-            self._build_space(env, slots, hull_radius_m, buffer_radius_m)
+            self._build_space(env, slots, float(hull_radius_m), float(buffer_radius_m))
 
-    def _build_space(self, env, slots, hull_r, buffer_r) -> None:
+    def _build_space(self, env: Environment, slots: range, hull_r: float, buffer_r: float) -> None:
         space = pymunk.Space()
         # Report a contact only in the steps in which the shapes touch: with pymunk's default
         # persistence (3) an arbiter, and so a touch or an overlap, lingers two steps after the
         # bodies separate (e.g. after an undo put the user back).
         space.collision_persistence = 1
-        wall_filter = pymunk.ShapeFilter(categories=_WALL_BIT, mask=_ALL_SLOTS)
-        n = env.n_static_segs
-        for ax, ay, bx, by in env.segs[:n]:
-            seg = pymunk.Segment(space.static_body, (ax, ay), (bx, by), 0.0)
-            seg.filter = wall_filter
-            space.add(seg)
+        edge_filter = pymunk.ShapeFilter(categories=_WALL_BIT, mask=_EDGE_BITS)
+        solid_filter = pymunk.ShapeFilter(categories=_SOLID_BIT, mask=_INSIDE_BITS)
+        for ax, ay, bx, by in env.segs[: env.n_static_segs]:
+            shape = pymunk.Segment(space.static_body, (ax, ay), (bx, by), 0.0)
+            shape.filter = edge_filter
+            space.add(shape)
+        for piece in env.solid_pieces:
+            shape = pymunk.Poly(space.static_body, [tuple(v) for v in piece], radius=0.0)
+            shape.filter = solid_filter
+            space.add(shape)
         # pymunk iterates the static body too once shapes are attached to it; its row stays zero.
         bodies: dict[int, tuple[int, int, int]] = {space.static_body.id: (Role.STATIC, 0, -1)}
         for k, slot in enumerate(slots):
-            bit = 1 << k
-            user_filter = pymunk.ShapeFilter(group=k + 1, categories=bit, mask=_WALL_BIT | bit)
-            radii = ([] if hull_r is None else [(Role.HULL, hull_r)]) + (
-                [] if buffer_r is None else [(Role.BUFFER, buffer_r)])
-            for role, r in radii:
+            edge, inside = 1 << k, 1 << (SLOTS_PER_SPACE + k)
+            # the user's shapes share a group (they never touch each other), and so do the
+            # slot's moving obstacles (no arbiters between them)
+            user, obstacles = k + 1, SLOTS_PER_SPACE + k + 1
+            for role, r in ((Role.HULL, hull_r), (Role.BUFFER, buffer_r), (Role.CENTRE, 0.0)):
                 body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
                 shape = pymunk.Circle(body, r)
                 shape.sensor = True
-                shape.filter = user_filter
+                shape.filter = (pymunk.ShapeFilter(group=user, categories=inside,
+                                                   mask=_SOLID_BIT | inside)
+                                if role == Role.CENTRE else
+                                pymunk.ShapeFilter(group=user, categories=edge,
+                                                   mask=_WALL_BIT | edge))
                 space.add(body, shape)
                 bodies[body.id] = (role, slot, -1)
             for j, m in enumerate(env.moving_obstacles):
                 body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-                verts = regular_polygon(0.0, 0.0, m.radius_m, m.sides)
-                shape = pymunk.Poly(body, [tuple(v) for v in verts], radius=0.0)
-                shape.sensor = True
-                shape.filter = pymunk.ShapeFilter(categories=bit, mask=bit)
-                space.add(body, shape)
+                verts = [tuple(v) for v in regular_polygon(0.0, 0.0, m.radius_m, m.sides)]
+                shapes = [pymunk.Segment(body, verts[i - 1], verts[i], 0.0)
+                          for i in range(len(verts))]
+                for shape in shapes:
+                    shape.filter = pymunk.ShapeFilter(group=obstacles, categories=edge, mask=edge)
+                fill = pymunk.Poly(body, verts, radius=0.0)
+                fill.filter = pymunk.ShapeFilter(group=obstacles, categories=inside, mask=inside)
+                shapes.append(fill)
+                for shape in shapes:
+                    shape.sensor = True
+                space.add(body, *shapes)
                 bodies[body.id] = (Role.MOVING, slot, j)
         # Rows follow pymunk's native body order, so one batch call moves every body.
         pb.get_space_bodies(space, pb.BodyFields.BODY_ID, self._buf)
@@ -166,14 +204,15 @@ class BatchSpace:
             pb.set_space_bodies(space, self._flags, self._buf)
             space.step(dt_s)
 
-    def contacts(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per slot after the last step: ``(buffer_touches, hull_overlaps)`` boolean (B,) arrays.
+    def place(self, xy: np.ndarray, moving: np.ndarray, dt_s: float) -> None:
+        """Put every user at ``xy`` (B, 2) and the moving obstacles at ``moving`` (B, K, 2), at
+        rest, and step: :meth:`contacts` then answers at exactly these positions (e.g. where an
+        undone step put the user back)."""
+        self.step(xy, xy, dt_s, moving, moving)
 
-        ``buffer_touches``: the buffer sensor touches a wall, a static obstacle or one of the slot's
-        moving obstacles. ``hull_overlaps``: the user's body itself overlaps one of them.
-        """
-        touch = np.zeros(self.n_slots, dtype=np.bool_)
-        overlap = np.zeros(self.n_slots, dtype=np.bool_)
+    def contacts(self) -> Contacts:
+        """pymunk's contacts of every slot after the last step (:class:`Contacts`)."""
+        out = Contacts(*(np.zeros(self.n_slots, dtype=np.bool_) for _ in range(3)))
         for space, table, ids, rows, static_id in zip(
             self._spaces, self._tables, self._ids, self._id_rows, self._static_ids, strict=True
         ):
@@ -182,12 +221,12 @@ class BatchSpace:
             pairs = np.frombuffer(self._arb.int_buf(), dtype=np.uintp)
             if len(pairs):
                 _decode_arbiters(pairs, ids, rows, table.role, table.slot, np.uintp(static_id),
-                                 touch, overlap)
-        return touch, overlap
+                                 *out)
+        return out
 
 
 _ARBITER_FIELDS = pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID
-_HULL, _BUFFER, _MOVING, _STATIC = int(Role.HULL), int(Role.BUFFER), int(Role.MOVING), int(Role.STATIC)
+_HULL, _BUFFER, _MOVING, _CENTRE = int(Role.HULL), int(Role.BUFFER), int(Role.MOVING), int(Role.CENTRE)
 
 
 @njit(cache=True)
@@ -195,7 +234,7 @@ def _fill_records(rec, p, v, role, slot, index, old_xy, new_xy, mov_old, mov_new
     for r in range(rec.shape[0]):
         ro = role[r]
         s = slot[r]
-        if ro == _HULL or ro == _BUFFER:
+        if ro == _HULL or ro == _BUFFER or ro == _CENTRE:
             ax, ay, bx, by = old_xy[s, 0], old_xy[s, 1], new_xy[s, 0], new_xy[s, 1]
         elif ro == _MOVING:
             k = index[r]
@@ -217,17 +256,24 @@ def _row_of(ids, rows, body_id):
 
 
 @njit(cache=True)
-def _decode_arbiters(pairs, ids, rows, role, slot, static_id, touch, overlap):
+def _decode_arbiters(pairs, ids, rows, role, slot, static_id, body_static, body_moving, buffer):
+    """Per slot: the body circle touches static / moving edges, the buffer touches any edge, the
+    centre is inside a static / moving solid (then both circles overlap it)."""
     for a in range(0, pairs.shape[0], 2):
         ra = _row_of(ids, rows, pairs[a])
         rb = _row_of(ids, rows, pairs[a + 1])
         for r, o, other_id in ((ra, rb, pairs[a + 1]), (rb, ra, pairs[a])):
             if r < 0:
                 continue
-            geometry = other_id == static_id or (o >= 0 and role[o] == _MOVING)
-            if not geometry:
+            is_static = other_id == static_id
+            if not (is_static or (o >= 0 and role[o] == _MOVING)):
                 continue
-            if role[r] == _BUFFER:
-                touch[slot[r]] = True
-            elif role[r] == _HULL:
-                overlap[slot[r]] = True
+            ro = role[r]
+            b = slot[r]
+            if ro == _BUFFER or ro == _CENTRE:
+                buffer[b] = True
+            if ro == _HULL or ro == _CENTRE:
+                if is_static:
+                    body_static[b] = True
+                else:
+                    body_moving[b] = True

@@ -27,16 +27,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from walker.defaults import (
+    CONTACT_MARGIN_M,
     MAX_RESETS_WITHOUT_PROGRESS,
     MOVING_MAX_STILL_PAUSES,
     MOVING_WALK_AFTER_PAUSES,
     PHYSICAL_PAUSE_EXTRA_FRAMES,
     POST_DYNAMIC_RESET_FRAMES,
-    VIRTUAL_CONTACT_MARGIN_M,
     VIRTUAL_PAUSE_EXTRA_FRAMES,
 )
 from walker.errors import ConfigError
-from walker.geometry import nearest_object
 from walker.geometry.float32 import turn_step_f32
 from walker.geometry.visindex import engine_index
 from walker.observation import EnvView, Observation, readonly_view
@@ -314,12 +313,12 @@ class BatchSimulation:
         self._authors_double_cos = getattr(controller, "authors_pose_cos", "double") == "double"
         controller.bind(world, B)
         policy.bind(world, B)
-        # the body's contact with physical geometry is measured exactly in walker.simulation.frame; pymunk's
-        # physical space holds the reset buffer, whose contacts trigger resets
-        self.phys_space = BatchSpace(world.physical, B, hull_radius_m=None,
+        # the user is a body circle and a buffer circle in both spaces; their contacts are what
+        # the loop counts and resets on (docs/model.md#contact-truth)
+        self.phys_space = BatchSpace(world.physical, B, hull_radius_m=user.radius_m,
                                      buffer_radius_m=user.trigger_distance_m)
         self.virt_space = BatchSpace(world.virtual, B, hull_radius_m=user.radius_m,
-                                     buffer_radius_m=None)
+                                     buffer_radius_m=user.trigger_distance_m)
         self.pm = _Moving(world.physical, B)
         self.vm = _Moving(world.virtual, B)
         # slot b = trial g's user u, b = g·users + u; its bodies j = 0..users-2 are the others
@@ -363,6 +362,14 @@ class BatchSimulation:
         self.frames, self.reset_frames = z(B, dtype=np.int64), z(B, dtype=np.int64)
         self.resets, self.undone = z(B, dtype=np.int64), z(B, dtype=np.int64)
         self.vcontacts = z(B, dtype=np.int64)
+        # the frame's contacts (K.CONTACT_NAMES), what pymunk answered, the centre's signed
+        # distances (K.D_*), which slots were undone and whose end state was asked anew
+        self.code = z((B, K.N_CONTACTS), dtype=np.int64)
+        self.contact = z((B, K.N_CONTACTS), dtype=np.bool_)
+        self.pymunk = z((B, K.N_CONTACTS), dtype=np.bool_)
+        self.dist = z((B, 4))
+        self.bad = z(B, dtype=np.bool_)
+        self.affected = z(B, dtype=np.bool_)
         self.colliding = z(B, dtype=np.bool_)
         self.collisions, self.collision_frames = z(B, dtype=np.int64), z(B, dtype=np.int64)
         self.escaped = z(B, dtype=np.int64)
@@ -400,6 +407,7 @@ class BatchSimulation:
             others_pose=readonly_view(self.others_pose),
             others_present=readonly_view(self.others_present),
         )
+        self._no_index, self._no_h = engine_index(world.physical, use=False).arrays, np.zeros(16)
         self._fused = self._fused_setup() if self.options.fused and not self.options.trace else None
 
     def _fused_setup(self) -> tuple | None:
@@ -415,9 +423,8 @@ class BatchSimulation:
         z = np.zeros
         slots = F.SlotArrays(**{f: getattr(self, f) for f in F.SlotArrays._fields if hasattr(self, f)},
                              g_rot=g.rotation, g_trans=g.translation, g_curv=g.curvature_rad_per_s,
-                             touch=z(B, dtype=np.bool_), overlap=z(B, dtype=np.bool_),
-                             need_p=z(B, dtype=np.bool_), need_v=z(B, dtype=np.bool_),
-                             undone_before=z(B, dtype=np.int64), accepted=z(B, dtype=np.bool_))
+                             accepted=z(B, dtype=np.bool_), need=z(2, dtype=np.bool_),
+                             phase=z(1, dtype=np.int64))
 
         def moving(m: _Moving) -> F.MovingArrays:
             env = m.env
@@ -430,7 +437,8 @@ class BatchSimulation:
                 ring_static=int(env.ring_off[env.n_static_rings]))
 
         env, user, rules = self.world.physical, self.world.user, self.rules
-        v_index = engine_index(self.world.virtual)
+        venv = self.world.virtual
+        v_index = engine_index(venv)
         consts = F.FrameConstants(
             dt=float(self.dt), authors=bool(self.rules.authors_arithmetic),
             authors_double_cos=bool(self._authors_double_cos), max_still=int(self._max_still),
@@ -441,10 +449,12 @@ class BatchSimulation:
             park_y=float(self.park[1]), first_body=int(self.first_body), users=int(self.users),
             seg_obj=env.seg_obj, obj_kind=env.obj_kind, ring_off=env.ring_off,
             n_segs=int(env.n_segs), n_rings=int(env.n_rings),
-            n_static_segs=int(env.n_static_segs), solid_segs=int(self._solid_segs),
-            solid_rings=int(self._solid_rings), v_n_segs=int(self.world.virtual.n_segs),
-            v_contact_m=float(user.radius_m + VIRTUAL_CONTACT_MARGIN_M),
-            v_index=bool(v_index.use), v_ix=v_index.arrays)
+            n_static_segs=int(env.n_static_segs), n_static_rings=int(env.n_static_rings),
+            solid_segs=int(self._solid_segs), solid_rings=int(self._solid_rings),
+            margin_m=float(CONTACT_MARGIN_M), v_ring_off=venv.ring_off,
+            v_n_static_segs=int(venv.n_static_segs), v_n_static_rings=int(venv.n_static_rings),
+            v_n_rings=int(venv.n_rings), v_h=np.zeros(16), v_index=bool(v_index.use),
+            v_ix=v_index.arrays)
         return cstate, slots, moving(self.pm), moving(self.vm), consts
 
     def advance(self) -> int:
@@ -455,7 +465,7 @@ class BatchSimulation:
             self.step()
             return 1
         cstate, slots, pm, vm, consts = self._fused
-        resume = False
+        resume = 0
         total = 0
         while True:
             code, n = F.run_frames(cstate, slots, self.entries, pm, self.pm.tracks, vm,
@@ -463,28 +473,37 @@ class BatchSimulation:
             total += n
             if code != F.NEED_PHYSICS:
                 break
-            self._physics_for(slots)
-            resume = True
+            resume = int(slots.phase[0])
+            self._ask_pymunk(resume == 1, physical=bool(slots.need[0]),
+                             virtual=bool(slots.need[1]))
         self._after_frame()
         return total
 
-    def _physics_for(self, slots: F.SlotArrays) -> None:
-        """Step the pymunk spaces the fused loop asks for, as :meth:`step` does, and hand their
-        contacts back (a space not stepped reports none: none can matter, see
-        :mod:`walker.simulation.fused`)."""
+    def _ask_pymunk(self, stepped: bool, *, physical: bool = True, virtual: bool = True) -> None:
+        """pymunk's contacts of every slot into :attr:`pymunk` (docs/model.md#contact-truth):
+        ``stepped``, the frame's step (each body moved from its old pose to its new one); else
+        where the bodies are now (the end of a frame whose step was undone). A space not asked
+        leaves its columns as they were (nobody reads them)."""
         pm, vm = self.pm, self.vm
-        if slots.need_p.any():
-            self.phys_space.step(self.old_phys[:, :2], self.phys[:, :2], self.dt,
-                                 pm.old_centres, pm.centres)
-            slots.touch[:] = self.phys_space.contacts()[0]
-        else:
-            slots.touch[:] = False
-        if slots.need_v.any():
-            self.virt_space.step(self.old_virt[:, :2], self.virt[:, :2], self.dt,
-                                 vm.old_centres, vm.centres)
-            slots.overlap[:] = self.virt_space.contacts()[1]
-        else:
-            slots.overlap[:] = False
+        if physical:
+            if stepped:
+                self.phys_space.step(self.old_phys[:, :2], self.phys[:, :2], self.dt,
+                                     pm.old_centres, pm.centres)
+            else:
+                self.phys_space.place(self.phys[:, :2], pm.centres, self.dt)
+            c = self.phys_space.contacts()
+            self.pymunk[:, K.C_BODY_STATIC] = c.body_static
+            self.pymunk[:, K.C_BODY_MOVING] = c.body_moving
+            self.pymunk[:, K.C_BUFFER] = c.buffer
+        if virtual:
+            if stepped:
+                self.virt_space.step(self.old_virt[:, :2], self.virt[:, :2], self.dt,
+                                     vm.old_centres, vm.centres)
+            else:
+                self.virt_space.place(self.virt[:, :2], vm.centres, self.dt)
+            c = self.virt_space.contacts()
+            self.pymunk[:, K.C_VIRTUAL_BODY] = c.body_static | c.body_moving
+            self.pymunk[:, K.C_VIRTUAL_BUFFER] = c.buffer
 
     # --- trials in and out -----------------------------------------------------------------------
     def _load(self, b: int, trial: TrialPath) -> None:
@@ -713,38 +732,45 @@ class BatchSimulation:
                        self.dt, self.rules.authors_arithmetic, self._authors_double_cos)
         if self.users > 1:  # the others' bodies move with them (lockstep: one frame for all)
             self._place_users(self.live, set_old=True)
-        self.phys_space.step(self.old_phys[:, :2], self.phys[:, :2], self.dt,
-                             pm.old_centres, pm.centres)
-        self.virt_space.step(self.old_virt[:, :2], self.virt[:, :2], self.dt,
-                             vm.old_centres, vm.centres)
-        touch, _ = self.phys_space.contacts()
-        _, v_overlap = self.virt_space.contacts()
-        self.vcontacts += v_overlap & self.live
+        # every contact from pymunk, at the step (docs/model.md#contact-truth)
+        self._ask_pymunk(True)
+        self.contact[:] = self.pymunk
         env = self.world.physical
-        user = self.world.user
-        undone_before = self.undone.copy()
-        K.finish_frame(
-            self.live, self.mode, self.flag, self.post_dyn, self.cursor, self.n_entries,
-            self.q_pos, self.q_len, self.from_path, self.entry, self.prev, self.phys, self.virt,
-            self.old_phys, self.old_virt, touch, self.rules.body, self.rules.corner_normal,
-            user.radius_m, pm.segs, env.seg_obj, env.obj_kind, pm.ring_xy, env.ring_off,
-            env.n_segs, env.n_rings, env.n_static_segs, self._solid_segs, self._solid_rings,
-            user.trigger_distance_m, self.frames,
-            self.reset_frames, self.undone, self.vdist, self.pdist, self.stall, self.colliding,
-            self.collisions, self.collision_frames, self.clear_now, self.start, self.done,
-        )
-        K.record_metrics(self.live, self.decide, self.undone == undone_before, self.delta,
-                         gains.rotation, gains.translation, gains.curvature_rad_per_s, self.phys,
-                         self.clear_now, self._center[0], self._center[1], self.dt, self.acc)
+        self._measure_physical(self.live)
+        K.undo_frame(self.live, self.flag, self.cursor, self.q_pos, self.from_path, self.entry,
+                     self.prev, self.phys, self.virt, self.old_phys, self.old_virt, self.contact,
+                     self.dist, self.rules.body, pm.segs, pm.ring_xy, env.ring_off,
+                     env.n_static_segs, self._solid_segs, self._solid_rings, self.frames,
+                     self.undone, self.vdist, self.pdist, self.stall, self.bad)
         if self.users > 1:  # an undone step puts a user back: so does their body for the others
             self._place_users(self.live, set_old=False)
-        if vm.k:
-            back = np.flatnonzero(self.undone != undone_before)
-            if len(back):
-                self._hold_path_synced(back)
+        if K.affected_groups(self.live, self.bad, self.users, self.affected):
+            if vm.k:
+                self._hold_path_synced(np.flatnonzero(self.bad))
+            # ... and the trials with an undone step are asked again where they end the frame
+            self._ask_pymunk(False)
+            self.contact[self.affected] = self.pymunk[self.affected]
+            self._measure_physical(self.affected)
+        K.end_frame(self.live, self.mode, self.flag, self.post_dyn, self.q_pos, self.q_len,
+                    self.cursor, self.n_entries, self.phys, self.contact, self.dist,
+                    self.rules.corner_normal, pm.segs, env.seg_obj, env.obj_kind, pm.ring_xy,
+                    env.ring_off, env.n_segs, env.n_static_segs, env.n_static_rings, env.n_rings,
+                    self.colliding, self.collisions, self.collision_frames, self.vcontacts,
+                    self.clear_now, self.reset_frames, self.start, self.done)
+        K.record_metrics(self.live, self.decide, ~self.bad, self.delta, gains.rotation,
+                         gains.translation, gains.curvature_rad_per_s, self.phys, self.clear_now,
+                         self._center[0], self._center[1], self.dt, self.acc)
         self._after_frame()
         if self.options.trace:
             self._record(gains)
+
+    def _measure_physical(self, sel: np.ndarray) -> None:
+        """The centre's signed distances to physical geometry (K.signed_clearances) of ``sel``:
+        the metrics' clearance and the undo's crossing test (distances, not contacts)."""
+        env = self.world.physical
+        K.measure(sel, self.phys, self.pm.segs, self.pm.ring_xy, env.ring_off, env.n_static_segs,
+                  env.n_static_rings, env.n_rings, False, self._no_index, self._no_h, self.dist,
+                  K.D_STATIC)
 
     def _after_frame(self) -> None:
         """The end of a frame: resets that start now, the watchdog."""
@@ -786,8 +812,9 @@ class BatchSimulation:
             dirs[stalled] = sub
         dyn = np.zeros(len(slots), dtype=np.bool_)
         for i, b in enumerate(slots):
-            obj, _, _ = nearest_object(self.phys[b, 0], self.phys[b, 1], self.pm.segs[b],
-                                       env.seg_obj, env.n_segs)
+            obj, _, _ = K.nearest_solid(self.phys[b, 0], self.phys[b, 1], self.pm.segs[b],
+                                        env.seg_obj, env.n_segs, self.pm.ring_xy[b], env.ring_off,
+                                        env.n_static_segs, env.n_static_rings, env.n_rings)
             kind = env.obj_kind[obj]
             dyn[i] = kind >= ObjectKind.MOVING  # a moving obstacle or another user
             self.by_cause[b, _CAUSE[int(kind)]] += 1
@@ -825,7 +852,8 @@ class BatchSimulation:
             f = self.frames[b] - 1
             self._traces[b].append(np.array([
                 f, f * self.dt, *self.phys[b], *self.virt[b], code, *g, float(self.start[b]),
-            ]))
+                *self.contact[b],
+            ], dtype=np.float64))
             for name, m in (("physical", self.pm), ("virtual", self.vm)):
                 if m.k:
                     self._mtraces[b][name].append(m.centres[b].copy())
