@@ -17,6 +17,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
+from walker.defaults import MIN_TRANSLATION_GAIN
 from walker.geometry import signed_angle
 from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
@@ -30,13 +31,21 @@ CENTERS = CENTER_CHOICES
 # Packed parameter vectors (one array per call keeps the per-frame dispatch cheap).
 # pasumi
 _A_CX, _A_CY, _A_BEARING, _A_TEMP_DIST, _A_TOWARD, _A_AWAY, _A_CURV = 0, 1, 2, 3, 4, 5, 6
-_A_DAMP_BEARING, _A_DAMP_DIST = 7, 8
-_N_A = 9
+_A_DAMP_BEARING, _A_DAMP_DIST, _A_TRANS = 7, 8, 9
+_N_A = 10
 # rdwt
 _R_CX, _R_CY, _R_BEARING, _R_TEMP_DIST, _R_RADIUS, _R_TOWARD, _R_AWAY = 0, 1, 2, 3, 4, 5, 6
 _R_CURV_CAP, _R_ROT_CAP, _R_MOVE_THR, _R_ROT_THR, _R_SMOOTH = 7, 8, 9, 10, 11
 _R_DAMP_BEARING, _R_DAMP_DIST, _R_DT, _R_ORBIT, _R_ORBIT_NEAR = 12, 13, 14, 15, 16
-_N_R = 17
+_R_TRANS, _R_TIE, _R_TIE_LEFT = 17, 18, 19
+_N_R = 20
+
+
+@njit(cache=True, inline="always")
+def _translation(hx, hy, gx, gy, away_gain):
+    """The translation gain of a walking frame (docs/model.md#s2c-translation): ``away_gain``
+    when the heading points away from the target (more than 90° off it), else 1."""
+    return away_gain if hx * gx + hy * gy < 0.0 else 1.0
 
 
 @njit(cache=True)
@@ -50,7 +59,7 @@ def s2c_pasumi_kernel(decide, phys, delta, prm, g_rot, g_trans, g_curv):
         Pre-update physical poses ``(x_m, y_m, heading_rad)``.
     delta : (B, 3) float64
         Virtual ``(dx_m, dy_m, dθ_rad)`` of the entry about to be consumed.
-    prm : (9,) float64
+    prm : (10,) float64
         Packed parameters (see :class:`S2C`); angles in rad, curvature in rad/s.
     g_rot, g_trans, g_curv : (B,) float64
         Output gains (physical/virtual; curvature rad/s, + = left).
@@ -82,6 +91,7 @@ def s2c_pasumi_kernel(decide, phys, delta, prm, g_rot, g_trans, g_curv):
         beta = signed_angle(hx, hy, tx - px, ty - py)
         d_t = math.hypot(tx - px, ty - py)
         rot = 1.0
+        trans = 1.0
         curv = 0.0
         dth = delta[b, 2]
         if dth != 0.0:
@@ -96,8 +106,9 @@ def s2c_pasumi_kernel(decide, phys, delta, prm, g_rot, g_trans, g_curv):
             h_f = ab / prm[_A_DAMP_BEARING] if ab < prm[_A_DAMP_BEARING] else 1.0
             r_f = d_t / prm[_A_DAMP_DIST] if d_t < prm[_A_DAMP_DIST] else 1.0
             curv = sign * prm[_A_CURV] * 0.5 * (h_f + r_f)
+            trans = _translation(hx, hy, tx - px, ty - py, prm[_A_TRANS])
         g_rot[b] = rot
-        g_trans[b] = 1.0
+        g_trans[b] = trans
         g_curv[b] = curv
 
 
@@ -153,7 +164,7 @@ def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot,
         Pre-update physical poses.
     delta : (B, 3) float64
         Virtual ``(dx_m, dy_m, dθ_rad)`` of the entry about to be consumed.
-    prm : (17,) float64
+    prm : (20,) float64
         Packed parameters (see :class:`S2C`); angles in rad, rates in rad/s, ``dt`` in s. With
         an orbit radius ``prm[_R_ORBIT] > 0`` the target is steer-to-orbit's (S2O,
         :class:`walker.controllers.s2o.S2O`) instead of the centre.
@@ -190,7 +201,11 @@ def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot,
             if _unsigned_angle(hx, hy, ux, uy) >= prm[_R_BEARING]:
                 if not temp_on[b]:
                     dist = prm[_R_TEMP_DIST]
-                    if signed_angle(hx, hy, ux, uy) > 0.0:  # left; a tie goes right (CW)
+                    side = signed_angle(hx, hy, ux, uy)
+                    # exactly behind (antiparallel gives 0), or within the tie tolerance of it
+                    if side == 0.0 or math.pi - abs(side) <= prm[_R_TIE]:
+                        side = 1.0 if prm[_R_TIE_LEFT] else -1.0
+                    if side > 0.0:  # left; a tie goes right (CW) unless rdwt_tie_side: left
                         temp_xy[b, 0] = px - dist * hy
                         temp_xy[b, 1] = py + dist * hx
                     else:
@@ -242,7 +257,8 @@ def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot,
             elif d != 0.0:
                 curv = -phi / dt
         g_rot[b] = rot
-        g_trans[b] = 1.0
+        g_trans[b] = (_translation(hx, hy, gx, gy, prm[_R_TRANS])
+                      if r == 0.0 and d != 0.0 else 1.0)
         g_curv[b] = curv
 
 
@@ -356,6 +372,12 @@ class S2C(BaseController):
         Param(name="dampening_distance_m", default=1.25, kind=float, low=0.0, low_open=True,
               unit="m", cite="docs/model.md#s2c",
               doc="target distance below which the steering is dampened"),
+        Param(name="translation_gain_away", default=1.0, kind=float, low=MIN_TRANSLATION_GAIN,
+              high=1.0, cite="docs/model.md#s2c-translation (Azmandian et al. 2015, "
+                             "doi:10.2312/egve.20151315; 1: none, as the authors and OpenRDW)",
+              doc="translation gain (physical/virtual) of walking frames heading away from "
+                  "the target; 1 is none, walker.defaults.MIN_TRANSLATION_GAIN (0.86) the "
+                  "perceptual limit"),
         # --- pasumi ---------------------------------------------------------------------------
         Param(name="temp_target_distance_m", default=5.0, kind=float, low=0.0, low_open=True,
               unit="m", cite="docs/model.md#s2c", doc="pasumi: temporary target distance (to the side)"),
@@ -389,6 +411,13 @@ class S2C(BaseController):
               unit="deg/s", cite="docs/model.md#s2c", doc="rdwt: no rotation gain below this rate"),
         Param(name="rdwt_smoothing_factor", default=0.125, kind=float, low=0.0, high=1.0,
               cite="docs/model.md#s2c", doc="rdwt: weight of the new injection in the low-pass"),
+        Param(name="rdwt_tie_deg", default=0.0, kind=float, low=0.0, high=10.0, unit="deg",
+              cite="docs/model.md#s2c (OpenRDW S2CRedirector.cs: sign(0) = +1)",
+              doc="rdwt: a centre within this of exactly behind is a tie, whose temporary "
+                  "target goes to rdwt_tie_side (0: only an exact tie)"),
+        Param(name="rdwt_tie_side", default="right", kind=str, choices=("right", "left"),
+              cite="docs/model.md#s2c (right: OpenRDW's sign(0) = +1, a clockwise turn)",
+              doc="rdwt: the side of a tie's temporary target"),
     )
 
     def __init__(self, **params: Any) -> None:
@@ -412,6 +441,7 @@ class S2C(BaseController):
             a[_A_CURV] = rad(p["curvature_deg_per_s"])
             a[_A_DAMP_BEARING] = rad(p["dampening_bearing_deg"])
             a[_A_DAMP_DIST] = p["dampening_distance_m"]
+            a[_A_TRANS] = p["translation_gain_away"]
             return a
         a = np.zeros(_N_R)
         a[_R_CX], a[_R_CY] = center
@@ -428,6 +458,9 @@ class S2C(BaseController):
         a[_R_DAMP_BEARING] = rad(p["dampening_bearing_deg"])
         a[_R_DAMP_DIST] = p["dampening_distance_m"]
         a[_R_DT] = dt_s
+        a[_R_TRANS] = p["translation_gain_away"]
+        a[_R_TIE] = rad(p["rdwt_tie_deg"])
+        a[_R_TIE_LEFT] = p["rdwt_tie_side"] == "left"
         return a
 
     def _steers_as_rdwt(self) -> bool:

@@ -28,7 +28,8 @@ class S2O(S2C):
     name = "s2o"
     default_reset = "two_one"
     PARAMS = param_table(
-        *(p for n, p in S2C.PARAMS.items() if n in ("center", "bearing_threshold_deg")
+        *(p for n, p in S2C.PARAMS.items()
+          if n in ("center", "bearing_threshold_deg", "translation_gain_away")
           or n.startswith(("rdwt_", "dampening_"))),
         Param(name="orbit_radius_m", default=5.0, kind=float, low=0.0, low_open=True, unit="m",
               cite="OpenRDW S2ORedirector.cs", doc="radius of the orbit around the centre"),

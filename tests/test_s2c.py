@@ -293,3 +293,41 @@ def test_simulation_smoke(exp1_world):
         results = list(sim.run(range(2)))
         assert sorted(r.path for r in results) == [0, 1]
         assert all(r.resets > 0 and r.virtual_distance_m > 300 for r in results)
+
+
+@pytest.mark.parametrize(("side", "tie_deg", "pose", "target"), [
+    ("left", 0.0, (2.0, 0.0, 0.0), [2.0, 4.0]),  # an exact tie, to the left on request
+    ("right", 1.0, (2.0, 0.01, 0.0), [2.0, -3.99]),  # 0.29° from exactly behind: a tie
+    ("left", 1.0, (2.0, -0.01, 0.0), [2.0, 3.99]),
+    ("left", 0.1, (2.0, 0.01, 0.0), [2.0, -3.99]),  # outside the tolerance: its own side (right)
+])
+def test_rdwt_ties_take_the_chosen_side(square_world, side, tie_deg, pose, target):
+    c = bound(square_world, mode="rdwt", rdwt_tie_side=side, rdwt_tie_deg=tie_deg)
+    gains(c, obs(square_world, pose))
+    assert bool(c.temp_target_on[0])
+    assert c.temp_target_xy[0] == pytest.approx(target)
+
+
+@pytest.mark.parametrize("name", ["s2c", "s2o"])
+@pytest.mark.parametrize("mode", ["pasumi", "rdwt"])
+def test_translation_gain_away_from_the_target(square_world, name, mode):
+    """Off by default; with translation_gain_away the physical step shrinks while the user walks
+    away from the steering target, and only then."""
+    if name == "s2o" and mode == "pasumi":
+        return  # S2O steers the RDWT way only
+    params = {"mode": mode} if name == "s2c" else {}
+    plain = bound_controller(CONTROLLERS.resolve(name), square_world, **params)
+    shrink = bound_controller(CONTROLLERS.resolve(name), square_world, translation_gain_away=0.86,
+                              **params)
+    away = (2.0, 0.0, math.radians(60.0))  # at (2, 0): the centre 120° off, no temporary target
+    toward = (2.0, 0.0, math.pi)
+    assert gains(plain, obs(square_world, away))[1] == 1.0
+    if name == "s2c":  # S2O's tangent target can lie ahead of both; the centre cannot
+        assert gains(shrink, obs(square_world, away))[1] == 0.86
+    assert gains(shrink, obs(square_world, toward))[1] == 1.0
+    assert gains(shrink, obs(square_world, away, (0.0, 0.0, TURN)))[1] == 1.0  # turning frames
+
+
+def test_translation_gain_must_be_a_shrink(square_world):
+    with pytest.raises(ConfigError, match="translation_gain_away"):
+        make_controller("s2c", translation_gain_away=1.2)

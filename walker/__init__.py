@@ -129,6 +129,7 @@ def simulate(
     indices = list(range(paths)) if isinstance(paths, int) else [int(p) for p in paths]
     if not indices:
         return []
+    world.path.start_of(max(indices))  # a per-path list of fixed starts must cover the paths
     name = controller if isinstance(controller, str) else f"{controller.__module__}:" \
         f"{controller.__qualname__}"
     policy = reset if reset is None or isinstance(reset, str) else \

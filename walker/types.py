@@ -22,6 +22,7 @@ __all__ = [
     "MovingObstacleSpec",
     "EnvironmentSpec",
     "PathSpec",
+    "StartPose",
     "ControllerSetting",
     "ResetSetting",
     "SimulationRules",
@@ -115,11 +116,40 @@ class EnvironmentSpec:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class StartPose:
+    """A fixed start of a trial (``path.start``, docs/world-format.md#start): either pose may be
+    ``None`` (drawn as usual)."""
+
+    physical: Pose | None = None
+    virtual: Pose | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class PathSpec:
     """Which path model generates virtual paths, and its parameters (validated)."""
 
     model: str = "waypoints"
     params: Mapping[str, Scalar] = field(default_factory=lambda: MappingProxyType({}))
+    start: tuple[StartPose, ...] = ()
+    """Fixed start poses (``path.start``): none (every start drawn), one for every path, or one
+    per path (path k takes ``start[k]``; :attr:`per_path`)."""
+    per_path: bool = False
+    """``start`` was written as a list: one start per path, and no path beyond the list."""
+
+    def start_of(self, path_index: int) -> StartPose | None:
+        """The fixed start of path ``path_index`` (None: drawn); a ConfigError for a path beyond
+        a per-path list."""
+        if not self.start:
+            return None
+        if not self.per_path:
+            return self.start[0]
+        if path_index >= len(self.start):
+            from walker.errors import ConfigError
+
+            raise ConfigError(f"path.start lists {len(self.start)} start pose"
+                              f"{'s' if len(self.start) != 1 else ''} (one per path); path "
+                              f"{path_index} has none: run at most {len(self.start)} paths")
+        return self.start[path_index]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

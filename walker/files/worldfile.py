@@ -69,8 +69,10 @@ from walker.types import (
     EnvironmentSpec,
     MovingObstacleSpec,
     PathSpec,
+    Pose,
     ResetSetting,
     SimulationRules,
+    StartPose,
     UserSpec,
     frozen_array,
 )
@@ -129,6 +131,9 @@ _MOTION_ONLY = {  # key -> the motions it belongs to
 }
 _MOTION_NEEDS = {"orca": (), "trajectory": ("trajectory",), "waypoints": ("waypoints", "speed_mps")}
 _MOVING_KEYS = ("name", *MOVING_OBSTACLE_PARAMS, "trajectory", "waypoints")
+_HEADING = Param(name="heading_deg", default=0.0, kind=float, low=-3600.0, high=3600.0,
+                 unit="deg", cite="docs/world-format.md#start",
+                 doc="a start heading, counter-clockwise from +x")
 _PATH_MODEL = Param(name="model", default="waypoints", kind=str, choices=tuple(PATH_MODEL_PARAMS),
                     cite="docs/model.md#paths")
 _TOP_KEYS = ("schema", "name", "description", "physical", "virtual", "user", "path",
@@ -313,6 +318,8 @@ class WorldReader(GeometryReader):
                 self.check_c_rand(top["path"][1], envs)
         if path.model in OPENRDW_PATH_PARAMS:
             self.check_openrdw_room(top["virtual"][0], pnode, envs["virtual"][1], user, path)
+        if path.start:
+            self.check_starts(pnode, path, envs, user)
         controllers = MappingProxyType({})
         if "controllers" in top:
             controllers = self.controllers(top["controllers"][1])
@@ -465,14 +472,14 @@ class WorldReader(GeometryReader):
             model = self.param(_PATH_MODEL, m["model"][1], "path.model")
         table = PATH_MODEL_PARAMS[model]
         for k, (knode, _) in m.items():
-            if k != "model" and k not in table:
+            if k not in ("model", "start") and k not in table:
                 owner = [n for n, t in PATH_MODEL_PARAMS.items() if k in t]
                 hint = (f" ({k!r} is a parameter of path model {owner[0]!r})" if owner
                         else suggest(k, ("model", *table)))
                 self.fail(knode, f"path.{k}", f"unknown key {show(k)} for path model {model!r}{hint}")
         params = {name: p.default for name, p in table.items()}
         for k, (_, vnode) in m.items():
-            if k != "model":
+            if k not in ("model", "start"):
                 params[k] = self.param(table[k], vnode, f"path.{k}")
         for lo, hi in (("min_distance_m", "max_distance_m"), ("min_leg_m", "max_leg_m")):
             if lo in params and params[lo] > params[hi]:
@@ -508,7 +515,66 @@ class WorldReader(GeometryReader):
             resolved, pts, rows = self.path_file(fnode, "path.file", "path file")
             params["file"] = str(resolved)
             file_pts = (fnode, pts, rows)
-        return PathSpec(model=model, params=MappingProxyType(params)), file_pts
+        start, per_path = self.path_start(m["start"][1]) if "start" in m else ((), False)
+        return (PathSpec(model=model, params=MappingProxyType(params), start=start,
+                         per_path=per_path), file_pts)
+
+    def path_start(self, node: Node) -> tuple[tuple[StartPose, ...], bool]:
+        """``path.start``: a mapping ``{physical: [x, y, heading_deg], virtual: [...]}`` for
+        every path, or a list of them, one per path (docs/world-format.md#start)."""
+        items = [node] if node.kind == "map" else self.seq(
+            node, "path.start", "start poses ({physical: [x, y, heading_deg], virtual: [...]})")
+        if not items:
+            self.fail(node, "path.start", "expected at least one start pose")
+        out = []
+        for i, item in enumerate(items):
+            key = "path.start" if node.kind == "map" else f"path.start[{i}]"
+            m = self.mapping(item, key, ("physical", "virtual"))
+            if not m:
+                self.fail(item, key, "expected a physical or a virtual pose (or both)")
+            poses = {}
+            for env, (_, pnode) in m.items():
+                pkey = f"{key}.{env}"
+                if pnode.kind != "seq" or len(pnode.items) != 3:
+                    self.fail(pnode, pkey, f"expected a pose [x, y, heading_deg] of three "
+                              f"numbers, got {describe(pnode)}")
+                x, y = self.point(Node(kind="seq", line=pnode.line, items=pnode.items[:2]),
+                                  pkey)
+                h = self.param(_HEADING, pnode.items[2], f"{pkey}[2]")
+                poses[env] = Pose(x_m=x, y_m=y, heading_rad=math.radians(h))
+            out.append(StartPose(**poses))
+        return tuple(out), node.kind != "map"
+
+    def check_starts(self, pnode: Node, path: PathSpec, envs: dict, user: UserSpec) -> None:
+        """Every fixed start keeps the body inside its environment's free space: inside the
+        boundary, outside every obstacle, at least ``radius_m`` from every wall and obstacle."""
+        snode = self.mapping(pnode, "path", None)["start"][1]
+        if path.params.get("rng") == "c_rand":
+            self.fail(snode, "path.start", "fixed start poses cannot be combined with rng "
+                      "'c_rand' (the authors' stream draws the start poses); use rng: numpy")
+        if path.model == "replay" and path.params["placement"] == "recorded" and any(
+                s.virtual is not None for s in path.start):
+            self.fail(snode, "path.start", "a replay with placement 'recorded' starts where the "
+                      "recording does; give only a physical start, or use placement: start")
+        items = [snode] if snode.kind == "map" else snode.items
+        for i, (item, start) in enumerate(zip(items, path.start, strict=True)):
+            key = "path.start" if snode.kind == "map" else f"path.start[{i}]"
+            for env in ("physical", "virtual"):
+                pose = getattr(start, env)
+                if pose is None:
+                    continue
+                free = envs[env][1]
+                p = shapely.Point(pose.x_m, pose.y_m)
+                pnode = self.mapping(item, key, None)[env][1]
+                if not free.contains(p):
+                    self.fail(pnode, f"{key}.{env}", f"({pose.x_m:g}, {pose.y_m:g}) is not in "
+                              f"the {env} free space (expected inside {env}.boundary and "
+                              "outside every obstacle)")
+                d = free.boundary.distance(p)
+                if d < user.radius_m:
+                    self.fail(pnode, f"{key}.{env}", f"({pose.x_m:g}, {pose.y_m:g}) is "
+                              f"{d:.3g} m from a wall or obstacle; the body (radius "
+                              f"{user.radius_m:g} m) must fit there")
 
     def environment(self, knode: Node, node: Node, key: str, user: UserSpec, model: str):
         m = self.mapping(node, key, _ENV_KEYS, required=("boundary",))

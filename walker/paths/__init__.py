@@ -59,7 +59,7 @@ __all__ = [
 
 def _static_model(fn: Callable[[World, TrialStreams, Pose], np.ndarray]):
     def generate(world: World, streams: TrialStreams, path_index: int) -> TrialPath:
-        phys, virt = sample_start_poses(world, streams)
+        phys, virt = sample_start_poses(world, streams, path_index)
         return TrialPath(path_index=path_index, physical_start=phys, virtual_start=virt,
                          entries=fn(world, streams, virt))
 
@@ -137,14 +137,16 @@ def generate_group(world: World, seed: int, path_index: int, users: int) -> list
     User 0 walks :func:`generate_trial`'s path (a single-user trial's); user u walks one of its
     own, from the streams of ``(seed, path_index, u)``, in its own copy of the virtual world.
     Physical starts keep apart: each user starts at least the trigger distance from the bodies of
-    the users before it (docs/model.md#users).
+    the users before it (docs/model.md#users). A fixed start (``path.start``) is user 0's.
     """
     from dataclasses import replace
 
     group = [generate_trial(world, seed, path_index)]
+    # a fixed start (path.start) is user 0's; the others draw theirs
+    drawn = replace(world, path=replace(world.path, start=())) if world.path.start else world
     for u in range(1, users):
         streams = trial_streams(seed, path_index, user=u)
-        trial = PATH_MODELS[world.path.model](world, streams, path_index)
+        trial = PATH_MODELS[world.path.model](drawn, streams, path_index)
         start = _start_apart(world, trial.physical_start, group, streams)
         group.append(replace(trial, physical_start=start, user=u))
     return group

@@ -169,22 +169,33 @@ def sample_point(
     )
 
 
-def sample_start_poses(world: World, streams: TrialStreams) -> tuple[Pose, Pose]:
-    """Independent uniform start poses in both environments (docs/model.md#start-poses).
+def sample_start_poses(world: World, streams: TrialStreams,
+                       path_index: int = 0) -> tuple[Pose, Pose]:
+    """Start poses ``(physical, virtual)`` of trial ``path_index`` (docs/model.md#start-poses):
+    the world's fixed ones (``path.start``, :meth:`walker.types.PathSpec.start_of`) where it has
+    them, else independent uniform ones.
 
-    Returns ``(physical, virtual)``; clearance = radius + reset buffer (0.70 m), headings uniform
-    in [0, 2π). The physical start also keeps that clearance from every physical moving obstacle
-    at its frame-0 position (a user who starts inside a passer-by could never step away).
+    A drawn pose keeps a clearance of radius + reset buffer (0.70 m), its heading uniform in
+    [0, 2π). The physical start also keeps that clearance from every physical moving obstacle at
+    its frame-0 position (a user who starts inside a passer-by could never step away).
     """
+    fixed = world.path.start_of(path_index)
     c = world.user.trigger_distance_m
-    vx, vy = sample_point(world.virtual, streams.virtual, clearance_m=c, label="virtual start pose")
-    phys = world.physical
-    moving = (dict(segs=phys.segs, ring_xy=phys.ring_xy) if phys.moving_obstacles else {})
-    px, py = sample_point(phys, streams.physical, clearance_m=c, label="physical start pose",
-                          **moving)
-    vh = streams.virtual.uniform(0.0, 2.0 * math.pi)
-    ph = streams.physical.uniform(0.0, 2.0 * math.pi)
-    return Pose(x_m=px, y_m=py, heading_rad=ph), Pose(x_m=vx, y_m=vy, heading_rad=vh)
+    virt = fixed.virtual if fixed is not None else None
+    if virt is None:
+        vx, vy = sample_point(world.virtual, streams.virtual, clearance_m=c,
+                              label="virtual start pose")
+    phys_pose = fixed.physical if fixed is not None else None
+    if phys_pose is None:
+        phys = world.physical
+        moving = (dict(segs=phys.segs, ring_xy=phys.ring_xy) if phys.moving_obstacles else {})
+        px, py = sample_point(phys, streams.physical, clearance_m=c, label="physical start pose",
+                              **moving)
+    if virt is None:
+        virt = Pose(x_m=vx, y_m=vy, heading_rad=streams.virtual.uniform(0.0, 2.0 * math.pi))
+    if phys_pose is None:
+        phys_pose = Pose(x_m=px, y_m=py, heading_rad=streams.physical.uniform(0.0, 2.0 * math.pi))
+    return phys_pose, virt
 
 
 def sample_waypoint(

@@ -418,12 +418,13 @@ def convert(
 
 
 # --- the path model -------------------------------------------------------------------------------
-def orca_run(world: World, streams: TrialStreams) -> tuple[Pose, Pose, OrcaRun]:
+def orca_run(world: World, streams: TrialStreams,
+             path_index: int = 0) -> tuple[Pose, Pose, OrcaRun]:
     """Start poses ``(physical, virtual)`` and the ORCA run of one trial (steps 1–3 above)."""
     p = world.path.params
     user = world.user
     env = world.virtual
-    phys, virt = sample_start_poses(world, streams)
+    phys, virt = sample_start_poses(world, streams, path_index)
     specs = [m for m in env.moving_obstacles if m.motion == "orca"]
     starts_rng, goals_rng, jitter_rng = streams.crowd.spawn(3)
     s = np.array([virt.x_m, virt.y_m])
@@ -457,7 +458,7 @@ def orca_run(world: World, streams: TrialStreams) -> tuple[Pose, Pose, OrcaRun]:
 def orca_trial(world: World, streams: TrialStreams, path_index: int) -> TrialPath:
     """The ORCA path model (``PATH_MODELS["orca"]``): start poses, the user's entries and the
     ORCA obstacles' tracks of trial ``path_index`` (module docstring; docs/model.md#orca)."""
-    phys, virt, run = orca_run(world, streams)
+    phys, virt, run = orca_run(world, streams, path_index)
     entries, tracks, sync = convert(run, virt, str(world.path.params["conversion"]),
                                     turn_step_rad=world.user.turn_step_rad)
     return TrialPath(path_index=path_index, physical_start=phys, virtual_start=virt,

@@ -211,16 +211,19 @@ def _fits(xy, segs, n_segs, ring_xy, ring_off, n_rings, min_clearance, half_widt
 
 
 def _place(world: World, streams: TrialStreams, local: np.ndarray, virt: Pose, what: str,
-           length_m: float) -> Pose:
+           length_m: float, path_index: int) -> Pose:
     """A virtual start pose from which the path ``local`` (laid from (0, 0) heading +x) fits.
 
     The first try is ``virt`` (:func:`sample_start_poses`'s virtual start); each further try
-    draws a new virtual start position and heading from ``streams.virtual``.
+    draws a new virtual start position and heading from ``streams.virtual``. A fixed virtual
+    start (``path.start``) is the only try.
     """
     env, user = world.virtual, world.user
     c = user.trigger_distance_m
     s, n = env.segs[: env.n_static_segs], env.n_static_segs
-    for k in range(MAX_PLACEMENT_TRIES):
+    start = world.path.start_of(path_index)
+    fixed = start is not None and start.virtual is not None
+    for k in range(1 if fixed else MAX_PLACEMENT_TRIES):
         if k:
             x, y = sample_point(env, streams.virtual, clearance_m=c, label="virtual start pose")
             virt = Pose(x_m=x, y_m=y, heading_rad=streams.virtual.uniform(0.0, 2.0 * math.pi))
@@ -231,6 +234,12 @@ def _place(world: World, streams: TrialStreams, local: np.ndarray, virt: Pose, w
             return virt
     x0, y0 = local.min(axis=0)
     x1, y1 = local.max(axis=0)
+    if fixed:
+        raise SamplingError(
+            f"virtual path: the {what} path ({length_m:.0f} m, {x1 - x0:.0f} × {y1 - y0:.0f} m) "
+            f"laid from the fixed virtual start (path.start) of path {path_index} crosses a wall "
+            f"or obstacle or comes closer than {c:.2f} m to one: move the start, or use a larger "
+            "virtual room or a shorter path.length_m")
     raise SamplingError(
         f"virtual path: the {what} path ({length_m:.0f} m, {x1 - x0:.0f} × {y1 - y0:.0f} m) fits "
         f"nowhere in the virtual room: {MAX_PLACEMENT_TRIES} start poses tried, each takes it "
@@ -244,10 +253,11 @@ def _shape_model(name: str):
     shape = SHAPES[name]
 
     def generate(world: World, streams: TrialStreams, path_index: int) -> TrialPath:
-        phys, virt = sample_start_poses(world, streams)
+        phys, virt = sample_start_poses(world, streams, path_index)
         legs, turns = shape(world.path.params, streams.virtual)
         local = shape_waypoints(legs, turns, Pose(x_m=0.0, y_m=0.0, heading_rad=0.0))
-        virt = _place(world, streams, local, virt, name.replace("_", " "), float(legs.sum()))
+        virt = _place(world, streams, local, virt, name.replace("_", " "), float(legs.sum()),
+                      path_index)
         entries = expand_legs(virt, legs, turns, step_m=world.user.step_m,
                               turn_step_rad=world.user.turn_step_rad)
         return TrialPath(path_index=path_index, physical_start=phys, virtual_start=virt,
@@ -328,7 +338,7 @@ def _replay(world: World, streams: TrialStreams, path_index: int) -> TrialPath:
     p, user = world.path.params, world.user
     origin, rec = _replay_cached(str(p["file"]), user.timestep_s, float(p["pause_speed_mps"]))
     h0 = float(rec[0, 2])
-    phys, virt = sample_start_poses(world, streams)
+    phys, virt = sample_start_poses(world, streams, path_index)
     if p["placement"] == "recorded":
         virt = Pose(x_m=float(origin[0]), y_m=float(origin[1]), heading_rad=h0)
         return TrialPath(path_index=path_index, physical_start=phys, virtual_start=virt,
@@ -339,7 +349,7 @@ def _replay(world: World, streams: TrialStreams, path_index: int) -> TrialPath:
     pts = np.vstack([[0.0, 0.0], local])
     pts = pts[np.r_[True, (np.diff(pts, axis=0) != 0.0).any(axis=1)]]  # the walked positions
     length = float(np.hypot(*np.diff(pts, axis=0).T).sum())
-    virt = _place(world, streams, pts, virt, "replay", length)
+    virt = _place(world, streams, pts, virt, "replay", length, path_index)
     ch, sh = math.cos(virt.heading_rad), math.sin(virt.heading_rad)
     entries = np.column_stack([virt.x_m + ch * local[:, 0] - sh * local[:, 1],
                                virt.y_m + sh * local[:, 0] + ch * local[:, 1],

@@ -31,8 +31,10 @@ class ResetPolicy(ABC):
     PARAMS: ClassVar[Mapping[str, Param]] = {}
     execution: ClassVar[str] = "turn"
     """How the engine executes the reset: ``"turn"``, the virtual 360° turn with the long-way
-    physical turn (docs/model.md#reset-execution), or ``"freeze"``, the freeze-turn
-    (docs/model.md#freeze)."""
+    physical turn, whose last virtual step the controller redirects (docs/model.md#reset-execution);
+    ``"exact"``, the same turn played wholly in reset mode, so the physical turn ends exactly at
+    the target (docs/model.md#exact-turn); or ``"freeze"``, the freeze-turn (docs/model.md#freeze).
+    A policy may make it depend on its parameters (a property)."""
 
     def __init__(self, **params: Any) -> None:
         self.params: Mapping[str, Scalar] = resolve_params(
@@ -50,3 +52,10 @@ class ResetPolicy(ABC):
     @abstractmethod
     def directions(self, obs: Observation, slots: np.ndarray) -> np.ndarray:
         """Target direction (len(slots), 2) for each slot starting a reset."""
+
+    def guarded(self) -> np.ndarray | None:
+        """Which of the last :meth:`directions` call's slots a rescue rule of this policy decided
+        (a rule that is not the published method's, added to end a loop the method cannot
+        leave), as a boolean (len(slots),) array; ``None`` for a policy without such a rule.
+        ``trials.csv`` counts them per trial in ``guarded_resets`` (docs/model.md#rescues)."""
+        return None

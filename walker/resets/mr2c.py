@@ -242,6 +242,7 @@ class MR2C(ResetPolicy):
         self.quirk_count = 0
         self.guard_count = 0
         self._last_start = np.full((0, 2), np.nan)
+        self._guarded: np.ndarray | None = None
 
     def bind(self, world: World, n_slots: int) -> None:
         super().bind(world, n_slots)
@@ -275,4 +276,10 @@ class MR2C(ResetPolicy):
                      _PASUMI if self.params["mode"] == "pasumi" else _OPENRDW2, out, quirk, guarded)
         self.quirk_count += int(quirk.sum())
         self.guard_count += int(guarded.sum())
+        self._guarded = guarded
         return out
+
+    def guarded(self) -> np.ndarray | None:
+        """The stall guard's resets of the last :meth:`directions` call (see the module
+        docstring)."""
+        return self._guarded

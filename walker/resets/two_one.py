@@ -8,8 +8,11 @@ behind the user, so the half turn happens whether or not the execution's antipar
 (with ``--authors-antiparallel`` an exactly antiparallel target gets the authors' zero-gain
 reset, docs/differences.md#antiparallel, and a 2:1 turn would not turn at all). Like every policy
 the last of the 80 virtual 4.5° steps runs under the controller's rotation gain
-(docs/model.md#reset-execution), so the physical turn ends (g_ctrl − 0.5)·4.5° past 180°. OpenRDW's
-version: ``Redirection/Reseters/TwoOneTurnResetter.cs``.
+(docs/model.md#reset-execution), so the physical turn ends (g_ctrl − 0.5)·4.5° past 180°.
+``exact=True`` plays that step in reset mode too (:attr:`ResetPolicy.execution` ``"exact"``): the
+physical turn is then a full 180° (to 1e-9 rad), as OpenRDW's, which injects rotation until the
+user has turned exactly 180° (``Redirection/Reseters/TwoOneTurnResetter.cs``;
+docs/model.md#exact-turn).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from walker.observation import Observation
+from walker.params import Param
 from walker.resets.base import ResetPolicy
 
 __all__ = ["TwoOneTurn", "TWO_ONE_OFFSET_RAD"]
@@ -30,7 +34,18 @@ class TwoOneTurn(ResetPolicy):
     """Face (just short of) the opposite of the current physical heading: a 180° physical turn."""
 
     name = "two_one"
-    PARAMS = {}
+    PARAMS = {
+        "exact": Param(name="exact", default=False, kind=bool,
+                       cite="docs/model.md#exact-turn (OpenRDW TwoOneTurnResetter.cs: exactly "
+                            "180°)",
+                       doc="turn exactly 180°: the whole virtual 360° in reset mode, none of it "
+                           "redirected by the controller (one more reset frame)"),
+    }
+
+    @property
+    def execution(self) -> str:  # type: ignore[override]
+        """``"exact"`` with ``exact=True``, else the shared ``"turn"``."""
+        return "exact" if self.params["exact"] else "turn"
 
     def directions(self, obs: Observation, slots: np.ndarray) -> np.ndarray:
         th = obs.physical_pose[np.asarray(slots, dtype=np.int64), 2] + (np.pi - TWO_ONE_OFFSET_RAD)

@@ -269,10 +269,21 @@ class _ResultsFile:
         if data and not data.endswith(b"\n"):
             data = data[: data.rfind(b"\n") + 1]
             self.path.write_bytes(data)
-        rows = list(csv.DictReader(data.decode("utf-8").splitlines()))
-        for row in rows:
-            if set(row) != set(RESULT_FIELDS) or None in row.values():
-                raise ConfigError(f"{self.path}: not a walker trials file (columns differ)")
+        reader = csv.DictReader(data.decode("utf-8").splitlines())
+        header = reader.fieldnames or []
+        if header and set(header) != set(RESULT_FIELDS):
+            missing = [f for f in RESULT_FIELDS if f not in header]
+            extra = [f for f in header if f not in RESULT_FIELDS]
+            what = "; ".join(filter(None, (
+                f"missing {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}"
+                if missing else "", f"unknown {', '.join(extra[:4])}" if extra else "")))
+            raise ConfigError(f"{self.path}: not a trials file of this walker version (columns "
+                              f"differ: {what}); use another --out folder")
+        for row in reader:
+            if None in row.values() or None in row:
+                raise ConfigError(f"{self.path}: not a walker trials file (a row has "
+                                  f"{'fewer' if None in row.values() else 'more'} cells than "
+                                  "the header)")
             self.done[_key(row)] = row
 
     def _sync(self) -> None:
@@ -342,6 +353,10 @@ def _tasks(study: Study, done, slots: int) -> list[_Task]:
     tasks = []
     for wf in study.worlds:
         world = _load(wf)
+        try:  # a list of fixed start poses must cover every path, before any trial runs
+            world.path.start_of(study.paths - 1)
+        except ConfigError as e:
+            raise ConfigError(f"{wf}: {e}") from None
         bundle = bundle_world(wf)  # what a worker loads: it may share no disk with us
         for variant in study.variants():
             label = variant_label(world.label, variant)

@@ -144,13 +144,14 @@ def prepare_frame(
 
 @njit(cache=True)
 def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, pause, still,
-                   cool, max_still, walk_after, centres, old_centres):
+                   cool, max_still, walk_after, centres, old_centres, released):
     """Environment step of the moving obstacles (docs/model.md#moving-obstacles).
 
     SYNC_FRAME obstacles take the next track point unless paused (they hold the last point, or
     start over when ``loop``). ``still`` counts the frames of the current pause (restarts
     included); when it reaches ``max_still`` the obstacle walks on and cannot pause again for
-    ``walk_after`` frames (``cool``; docs/model.md#moving-pause). SYNC_PATH obstacles sit where
+    ``walk_after`` frames (``cool``; docs/model.md#moving-pause), and ``released[b]`` counts it.
+    SYNC_PATH obstacles sit where
     their track says after the entries the user will have consumed at the end of this frame, so
     they freeze with the virtual world during resets and stay collision-free with the user's ORCA
     path (docs/model.md#orca).
@@ -175,6 +176,7 @@ def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, 
                     if still[b, k] >= max_still:
                         pause[b, k] = 0
                         cool[b, k] = walk_after
+                        released[b] += 1
                     continue
                 still[b, k] = 0
                 if cool[b, k] > 0:
@@ -641,7 +643,7 @@ def start_resets(
     slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain,
     reset_turn, freeze, resets, reset_frames, n_turn_frames, turn_step, antiparallel_fix,
     post_dyn, post_dyn_frames, dyn_nearest, pause_v, pause_v_extra, pause_p, pause_p_extra,
-    cool_p, stall, prev=None, authors_turn_step=0.0,
+    cool_p, stall, exact=False, prev=None, authors_turn_step=0.0,
 ):
     """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution).
 
@@ -653,6 +655,10 @@ def start_resets(
     (docs/differences.md#antiparallel). Moving obstacles pause (virtual: the frozen window;
     physical: longer, docs/model.md#moving-pause); a physical one that has just stood still for its
     longest run walks on first (``cool_p``, see :func:`advance_moving`).
+
+    With ``exact`` (docs/model.md#exact-turn) the last queued entry is played in reset mode too
+    (one more reset frame), so the controller redirects none of the turn and the physical turn
+    ends exactly at the target.
 
     With ``freeze`` (the freeze-turn, docs/model.md#freeze) the virtual world holds still instead:
     the user turns physically the short way to the target at the turn speed (``reset_turn`` per
@@ -730,7 +736,7 @@ def start_resets(
         q_pos[b] = 0
         q_len[b] = n + 1
         mode[b] = MODE_RESET
-        reset_timer[b] = n
+        reset_timer[b] = n + 1 if exact and not freeze else n
         resets[b] += 1
         stall[b] += 1
         reset_frames[b] += 1  # the start frame already counts as resetting (docs/model.md#reset-execution)
@@ -748,8 +754,8 @@ M_TRANS_M, M_ROT_RAD, M_CURV_RAD = 0, 1, 2  # injected translation / rotation by
 M_N_WALK, M_SUM_GT, M_MIN_GT, M_MAX_GT = 3, 4, 5, 6
 M_N_TURN, M_SUM_GR, M_MIN_GR, M_MAX_GR = 7, 8, 9, 10
 M_SUM_CURV, M_MIN_CURV, M_MAX_CURV = 11, 12, 13  # |rate|, and the signed extremes (rad/s)
-M_SUM_CLEAR, M_SUM_CENTRE = 14, 15
-METRIC_SLOTS = 16
+M_SUM_CLEAR, M_SUM_CENTRE, M_MAX_CENTRE = 14, 15, 16
+METRIC_SLOTS = 17
 
 
 @njit(cache=True)
@@ -761,13 +767,15 @@ def record_metrics(live, decide, accepted, delta, g_rot, g_trans, curv, phys, cl
     ``|g_t − 1|·|Δp|`` and the gain's statistics on walking frames, the rotation from the rotation
     gain ``|g_r − 1|·|dθ|`` on turning frames, the rotation from curvature ``|rate|·dt`` on
     walking frames. Every frame: the distance to the nearest physical geometry and to the room's
-    centre (``cx``, ``cy``). Resets are not redirection and are left out.
+    centre (``cx``, ``cy``; its sum and its largest value). Resets are not redirection and are left out.
     """
     for b in range(live.shape[0]):
         if not live[b]:
             continue
         acc[b, M_SUM_CLEAR] += clear[b]
-        acc[b, M_SUM_CENTRE] += math.hypot(phys[b, 0] - cx, phys[b, 1] - cy)
+        centre = math.hypot(phys[b, 0] - cx, phys[b, 1] - cy)
+        acc[b, M_SUM_CENTRE] += centre
+        acc[b, M_MAX_CENTRE] = max(acc[b, M_MAX_CENTRE], centre)
         if not decide[b] or not accepted[b]:
             continue
         dth = delta[b, 2]

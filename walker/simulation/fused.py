@@ -149,6 +149,8 @@ class MovingArrays(NamedTuple):
     cool: np.ndarray
     centres: np.ndarray
     old_centres: np.ndarray
+    released: np.ndarray
+    """(B,) pauses cut short by the bound (docs/model.md#moving-pause), counted per trial."""
     radii: np.ndarray
     sides: np.ndarray
     segs: np.ndarray
@@ -204,7 +206,8 @@ class FrameConstants(NamedTuple):
 @njit(cache=True, inline="always")
 def _move(s, m, tracks, c):
     advance_moving(s.live, s.from_path, s.cursor, tracks, m.track_len, m.sync, m.loop, m.idx,
-                   m.pause, m.still, m.cool, c.max_still, c.walk_after, m.centres, m.old_centres)
+                   m.pause, m.still, m.cool, c.max_still, c.walk_after, m.centres, m.old_centres,
+                   m.released)
     place_moving(s.live, m.centres, m.radii, m.sides, m.segs, m.ring_xy, m.n_static_segs,
                  m.ring_static)
 

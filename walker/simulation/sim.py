@@ -66,7 +66,7 @@ METRIC_FIELDS = (
     "translation_gain_min", "translation_gain_max", "translation_gain_mean",
     "rotation_gain_min", "rotation_gain_max", "rotation_gain_mean",
     "curvature_min_deg_per_s", "curvature_max_deg_per_s", "curvature_mean_abs_deg_per_s",
-    "mean_distance_to_wall_m", "mean_distance_to_center_m",
+    "mean_distance_to_wall_m", "mean_distance_to_center_m", "max_distance_to_center_m",
 )
 """OpenRDW's per-trial summary metrics (docs/model.md#metrics), in ``trials.csv`` order."""
 
@@ -74,7 +74,8 @@ RESULT_FIELDS = (
     "world", "controller", "reset_policy", "users", "path", "user", "seed", "resets",
     "resets_static", "resets_moving", "resets_user", "virtual_distance_m", "physical_distance_m",
     "frames", "reset_frames", "undone_frames", "virtual_contact_frames", "collisions",
-    "collision_frames", "escaped_resets", *METRIC_FIELDS, "sim_time_s", "wall_time_s", "status",
+    "collision_frames", "escaped_resets", "guarded_resets", "pause_releases", *METRIC_FIELDS,
+    "sim_time_s", "wall_time_s", "status",
 )
 """Columns of ``trials.csv``, in order."""
 
@@ -114,6 +115,12 @@ class TrialResult:
     """Frames at whose end the body overlaps physical geometry."""
     escaped_resets: int
     """Resets whose direction the reset escape replaced (docs/model.md#escape)."""
+    guarded_resets: int = 0
+    """Resets whose direction a rescue rule of the reset policy decided (MR2C's stall guard;
+    :meth:`walker.resets.ResetPolicy.guarded`, docs/model.md#rescues)."""
+    pause_releases: int = 0
+    """Times a moving obstacle's pause was cut short by ``moving_pause: bounded``
+    (docs/model.md#moving-pause)."""
     sim_time_s: float
     wall_time_s: float
     status: str = "ok"
@@ -222,6 +229,7 @@ class _Moving:
         self.cool = np.zeros((n_slots, k), dtype=np.int64)
         self.centres = np.zeros((n_slots, k, 2))
         self.old_centres = np.zeros((n_slots, k, 2))
+        self.released = np.zeros(n_slots, dtype=np.int64)
         self.segs, self.ring_xy = env.slot_arrays(n_slots)
 
     def load(self, b: int, trial: TrialPath) -> None:
@@ -244,6 +252,7 @@ class _Moving:
             self.track_len[b, j] = len(t)
             self.centres[b, j] = t[0]
         self.old_centres[b] = self.centres[b]
+        self.released[b] = 0
         self.idx[b] = 0
         self.pause[b] = 0
         self.still[b] = 0
@@ -355,7 +364,8 @@ class BatchSimulation:
         self.reset_timer, self.post_dyn = z(B, dtype=np.int64), z(B, dtype=np.int64)
         self.reset_gain, self.reset_turn = z(B), z(B)
         self.last_reset_xy = np.full((B, 2), np.nan)
-        self._freeze = getattr(policy, "execution", "turn") == "freeze"
+        self._freeze = policy.execution == "freeze"
+        self._exact = policy.execution == "exact"
         self.flag = z(B, dtype=np.bool_)
         self.decide, self.from_path = z(B, dtype=np.bool_), z(B, dtype=np.bool_)
         self.start, self.done = z(B, dtype=np.bool_), z(B, dtype=np.bool_)
@@ -373,6 +383,7 @@ class BatchSimulation:
         self.colliding = z(B, dtype=np.bool_)
         self.collisions, self.collision_frames = z(B, dtype=np.int64), z(B, dtype=np.int64)
         self.escaped = z(B, dtype=np.int64)
+        self.guarded = z(B, dtype=np.int64)
         self.acc = z((B, K.METRIC_SLOTS))
         self.clear_now = z(B)
         self.by_cause = z((B, 3), dtype=np.int64)  # resets: static, moving, user
@@ -431,6 +442,7 @@ class BatchSimulation:
             return F.MovingArrays(
                 k=m.k, sync=m.sync, loop=m.loop, track_len=m.track_len, idx=m.idx, pause=m.pause,
                 still=m.still, cool=m.cool, centres=m.centres, old_centres=m.old_centres,
+                released=m.released,
                 radii=np.ascontiguousarray(env.moving_radii, dtype=np.float64),
                 sides=np.ascontiguousarray(env.moving_sides, dtype=np.int64), segs=m.segs,
                 ring_xy=m.ring_xy, n_static_segs=int(env.n_static_segs),
@@ -534,7 +546,8 @@ class BatchSimulation:
         self.prev[b] = (vs.x_m, vs.y_m, vs.heading_rad)
         for a in (self.cursor, self.q_pos, self.q_len, self.mode, self.reset_timer, self.post_dyn,
                   self.frames, self.reset_frames, self.resets, self.undone, self.vcontacts,
-                  self.stall, self.collisions, self.collision_frames, self.escaped):
+                  self.stall, self.collisions, self.collision_frames, self.escaped,
+                  self.guarded):
             a[b] = 0
         self.flag[b] = False
         self.colliding[b] = False
@@ -572,6 +585,8 @@ class BatchSimulation:
             reset_frames=int(self.reset_frames[b]), undone_frames=int(self.undone[b]),
             virtual_contact_frames=int(self.vcontacts[b]), collisions=int(self.collisions[b]),
             collision_frames=int(self.collision_frames[b]), escaped_resets=int(self.escaped[b]),
+            guarded_resets=int(self.guarded[b]),
+            pause_releases=int(self.pm.released[b] + self.vm.released[b]),
             sim_time_s=float(self.frames[b] * self.dt), wall_time_s=float(self.wall[b]),
             status=self.status[b], trace=trace, moving_trace=mt, users=self.users,
             user=int(self.user_index[b]), resets_static=int(self.by_cause[b, 0]),
@@ -608,6 +623,7 @@ class BatchSimulation:
             "curvature_mean_abs_deg_per_s": deg(a[K.M_SUM_CURV] / walk) if walk else nan,
             "mean_distance_to_wall_m": float(a[K.M_SUM_CLEAR]) / frames,
             "mean_distance_to_center_m": float(a[K.M_SUM_CENTRE]) / frames,
+            "max_distance_to_center_m": float(a[K.M_MAX_CENTRE]),
         }
 
     def run(self, path_indices: Iterable[int]) -> Iterator[TrialResult]:
@@ -721,7 +737,8 @@ class BatchSimulation:
             if m.k:
                 K.advance_moving(self.live, self.from_path, self.cursor, m.tracks, m.track_len,
                                  m.sync, m.loop, m.idx, m.pause, m.still, m.cool,
-                                 self._max_still, self._walk_after, m.centres, m.old_centres)
+                                 self._max_still, self._walk_after, m.centres, m.old_centres,
+                                 m.released)
                 K.place_moving(self.live, m.centres, m.env.moving_radii, m.env.moving_sides,
                                m.segs, m.ring_xy, m.env.n_static_segs,
                                int(m.env.ring_off[m.env.n_static_rings]))
@@ -798,6 +815,9 @@ class BatchSimulation:
 
     def _start_resets(self, slots: np.ndarray) -> None:
         dirs = np.array(self.policy.directions(self.obs, slots), dtype=np.float64, order="C")
+        guarded = self.policy.guarded()
+        if guarded is not None:
+            self.guarded[slots] += np.asarray(guarded, dtype=np.bool_)
         env = self.world.physical
         # a reset that starts exactly where the slot's previous one did follows an undone first
         # step: the same direction would loop for ever, so it escapes whatever the rules
@@ -824,7 +844,7 @@ class BatchSimulation:
             self.reset_frames, self.n_turn, self.world.user.turn_step_rad,
             self.options.antiparallel_fix, self.post_dyn, POST_DYNAMIC_RESET_FRAMES, dyn,
             self.vm.pause, VIRTUAL_PAUSE_EXTRA_FRAMES, self.pm.pause, PHYSICAL_PAUSE_EXTRA_FRAMES,
-            self.pm.cool, self.stall,
+            self.pm.cool, self.stall, self._exact,
             *((self.prev, self._authors_turn_step) if self.rules.authors_arithmetic else ()),
         )
 
@@ -884,7 +904,7 @@ def _world_fingerprint(world: World) -> str:
                 h.update(np.ascontiguousarray(m.trajectory, dtype=np.float64).tobytes())
         h.update(b"#")
     h.update(repr((world.user, world.path.model, sorted(world.path.params.items()),
-                   world.rules, world.physical.center)).encode())
+                   world.path.start, world.rules, world.physical.center)).encode())
     return h.hexdigest()
 
 
