@@ -526,3 +526,34 @@ def paper_tables(comps: Sequence[Comparison]) -> str:
         anova.append(f"| {c.world} | {stats.format_anova(a) if a else '–'} | "
                      f"{paper.get('anova', '–')} |")
     return "\n".join([*lines, "", *med, "", *anova, ""])
+
+
+def rescue_table(rows: Sequence[Mapping[str, str]]) -> str:
+    """How many resets walker's rescue rules decided (docs/model.md#rescues), per world and
+    controller, over the trials that finished ok: all resets, then those whose direction the
+    reset escape replaced and those a policy's rescue rule chose (MR2C's stall guard), each with
+    its share, and the pauses cut short."""
+    groups: dict[tuple[str, str], list[int]] = {}
+    for r in rows:
+        if r["status"] != "ok":
+            continue
+        g = groups.setdefault((r["world"], r["controller"]), [0, 0, 0, 0, 0])
+        g[0] += 1
+        g[1] += int(r["resets"])
+        g[2] += int(r["escaped_resets"])
+        g[3] += int(r.get("guarded_resets", 0))
+        g[4] += int(r.get("pause_releases", 0))
+    out = ["## Resets decided by walker's rescues", "",
+           "Rules that are in neither the paper nor the authors' code (docs/model.md#rescues): the "
+           "reset escape (`escaped_resets`), MR2C's stall guard (`guarded_resets`), the bounded "
+           "pause (`pause_releases`).", "",
+           "| world | controller | trials | resets | escaped | guarded | pauses cut short |",
+           "|---|---|---|---|---|---|---|"]
+
+    def share(n: int, total: int) -> str:
+        return f"{n} ({100 * n / total:.2f} %)" if total and n else f"{n}"
+
+    for (world, controller), (n, resets, esc, grd, rel) in sorted(groups.items()):
+        out.append(f"| {world} | {controller} | {n} | {resets} | {share(esc, resets)} | "
+                   f"{share(grd, resets)} | {rel} |")
+    return "\n".join(out) + "\n"

@@ -257,7 +257,7 @@ def _final_status(rows) -> int:
 
 
 def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) -> int:
-    from walker.analysis.report import check_metric, paper_tables, write_compare
+    from walker.analysis.report import check_metric, paper_tables, rescue_table, write_compare
     from walker.simulation.experiment import run_study
 
     metrics = [check_metric(m) for m in getattr(args, "metric", [])]
@@ -284,7 +284,7 @@ def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) 
         if study.options.arithmetic == "authors":
             rules += ", in the authors' float32 arithmetic"
         text = (f"# walker{rules} vs the paper (Williams, Bera & Manocha 2021)\n\n"
-                + paper_tables(comps))
+                + paper_tables(comps) + "\n" + rescue_table(rows))
         (out / "paper.md").write_text(text)
         print(text)
     print(f"-> {out / 'report.md'}, {out / 'stats.json'}, boxplots in {out}")
