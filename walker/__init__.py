@@ -65,7 +65,7 @@ __all__ = [
     "SamplingError",
 ]
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 """The one version string (pyproject.toml reads it from here)."""
 
 

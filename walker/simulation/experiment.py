@@ -114,7 +114,11 @@ class Study:
         A forced path stream or arithmetic (``SimOptions.rng`` / ``arithmetic``) is recorded
         when given, so that folders of studies without them keep their manifest.
         """
+        from walker import __version__
+
         m = {
+            # the version that wrote the folder: another version's trials are not mixed in
+            "walker": __version__,
             # by name and content, not by absolute path: a moved output folder still resumes
             "worlds": [_world_identity(w) for w in self.worlds],
             "controllers": [c.label for c in self.controllers],
