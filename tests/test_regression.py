@@ -21,7 +21,9 @@ import walker
 REPO = Path(__file__).resolve().parents[1]
 PATHS = (0, 57)  # two of the 100 paths, each with a few hundred resets to get right
 COMPARED = ("resets", "frames", "reset_frames", "undone_frames", "virtual_contact_frames",
-            "collisions", "collision_frames", "escaped_resets", "status")
+            "collisions", "collision_frames", "escaped_resets", "guarded_resets", "pause_releases",
+            "status")
+MEASURED = ("virtual_distance_m", "physical_distance_m", "max_distance_to_center_m")
 
 
 def _pinned(folder: str) -> dict[tuple[str, str, int], dict[str, str]]:
@@ -41,7 +43,7 @@ def _check(pinned, world: str, controller: str, paths, hull_check: bool, **kw) -
         row = pinned[(world, controller, r.path)]
         got = r.row()
         diff = {k: (got[k], row[k]) for k in COMPARED if str(got[k]) != row[k]}
-        for k in ("virtual_distance_m", "physical_distance_m"):
+        for k in MEASURED:
             if abs(got[k] - float(row[k])) > 1e-9:
                 diff[k] = (got[k], row[k])
         assert not diff, f"{world} {controller} path {r.path}: (now, pinned) {diff}"
@@ -51,6 +53,15 @@ def _check(pinned, world: str, controller: str, paths, hull_check: bool, **kw) -
 @pytest.mark.parametrize("controller", ["vispoly", "arc", "apf", "s2c"])
 def test_the_paper_run_is_reproduced(world, controller):
     _check(PAPER, world, controller, PATHS, hull_check=False)
+
+
+@pytest.mark.parametrize(("world", "controller", "path"),
+                         [("exp1", "apf", 80), ("exp1", "s2c", 23), ("exp3", "s2c", 33)])
+def test_the_stall_guard_is_pinned(world, controller, path):
+    # MR2C's stall guard decides resets of the paper run (docs/model.md#rescues): the paths where
+    # it decides the most, so that a change of the guard or of its count fails here
+    assert int(PAPER[(world, controller, path)]["guarded_resets"]) > 30
+    _check(PAPER, world, controller, (path,), hull_check=False)
 
 
 @pytest.mark.parametrize("controller", ["vispoly", "arc", "apf", "s2c"])

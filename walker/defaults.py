@@ -31,6 +31,8 @@ __all__ = [
     "PATH_RNGS",
     "ESCAPE_LOOKAHEAD_STEPS",
     "ESCAPE_SEARCH_STEP_RAD",
+    "ESCAPE_REPEAT_RAD",
+    "ESCAPE_CHAIN_MAX",
     "ESCAPE_CLEARANCE_TOL_M",
     "CENTER_TOLERANCE_M",
     "MOVING_MAX_STILL_PAUSES",
@@ -309,6 +311,15 @@ SIMULATION_PARAMS: dict[str, Param] = {
 ESCAPE_LOOKAHEAD_STEPS = 2.0
 """The reset escape checks positions up to this many of the user's largest steps (virtual step x
 MAX_TRANSLATION_GAIN) along a direction (walker; docs/model.md#escape)."""
+ESCAPE_REPEAT_RAD = math.radians(10.0)
+"""A reset of a chain (each starting within the escape's look-ahead of where the one before
+started) whose policy direction is within this angle of one the chain has already taken repeats
+itself: only then does the escape also turn it away from the nearby edges (docs/model.md#escape).
+The 2:1 turn's chain alternates between two directions that drift by (g − 0.5)·4.5° per reset
+(g the controller's rotation gain, at most 1.24: ≤ 6.7° over two resets); a policy that looks at
+the room repeats its direction to within a degree or two."""
+ESCAPE_CHAIN_MAX = 8
+"""Directions of a chain kept to compare with (the latest ones)."""
 ESCAPE_SEARCH_STEP_RAD = math.radians(1.0)
 """The escape tries directions rotated from the policy's in steps of this angle, nearest first."""
 ESCAPE_CLEARANCE_TOL_M = 1e-6

@@ -36,6 +36,15 @@ class ResetPolicy(ABC):
     the target (docs/model.md#exact-turn); or ``"freeze"``, the freeze-turn (docs/model.md#freeze).
     A policy may make it depend on its parameters (a property)."""
 
+    repeats: ClassVar[bool] = True
+    """Whether the policy chooses the same direction when asked again at the same place (its
+    direction depends on where the user stands, not on their heading: R2C, MR2C, R2FD, the
+    gradient policies). The reset escape then turns a direction that faces a nearby edge away at
+    once, since the trigger would fire again and the policy choose it again; for a policy that
+    turns the user by their heading (the 2:1 turn) it waits until the policy repeats a direction
+    in a chain of resets (docs/model.md#escape). A policy may make it depend on its parameters
+    (a property)."""
+
     def __init__(self, **params: Any) -> None:
         self.params: Mapping[str, Scalar] = resolve_params(
             self.PARAMS, params, owner=f"reset policy {self.name!r}"

@@ -16,9 +16,16 @@ checked before the reset starts:
   of the last reset frame, which the controller redirects, plus one frame of curvature), keep the
   body (``contact: body``; static geometry) or the centre (``contact: centre``; all geometry) clear,
   and the segment to the farthest point crosses no edge;
-* *not facing*: for every physical object within the trigger distance, u points away from its
-  nearest edge by at least sin α (its facing normal as the trigger uses it), so the trigger does not
-  fire again as soon as the reset ends.
+* *not facing* (``walk_only=False``): for every physical object within the trigger distance, u
+  points away from its nearest edge by at least sin α (its facing normal as the trigger uses it),
+  so the trigger does not fire again as soon as the reset ends. The engine asks it of a policy
+  that repeats itself: one that chooses by where the user stands
+  (:attr:`walker.resets.ResetPolicy.repeats`), or a reset of a chain (each starting within the
+  look-ahead of where the one before started) whose direction the chain has already taken
+  (:data:`walker.defaults.ESCAPE_REPEAT_RAD`). For a policy that turns by the heading (the 2:1
+  turn) a direction that merely faces an edge costs one more reset, which turns the user back;
+  turning it away at once instead kept users just clear of a wall, which in sharp corners held
+  them between two walls (docs/model.md#escape).
 
 A direction that passes both is kept (most resets). Otherwise the nearest direction that does is
 taken, trying the policy's direction turned by 1°, −1°, 2°, −2°, ... up to 180°; if none passes

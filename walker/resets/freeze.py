@@ -51,3 +51,12 @@ class FreezeTurn(ResetPolicy):
 
     def directions(self, obs: Observation, slots: np.ndarray) -> np.ndarray:
         return self.inner.directions(obs, slots)
+
+    def guarded(self) -> np.ndarray | None:
+        """The target policy's rescues (e.g. MR2C's stall guard)."""
+        return self.inner.guarded()
+
+    @property
+    def repeats(self) -> bool:  # type: ignore[override]
+        """Whether the target policy repeats its direction at the same place."""
+        return self.inner.repeats

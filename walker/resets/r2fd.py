@@ -121,6 +121,9 @@ class R2FD(ResetPolicy):
     path instead of 153.
     """
 
+    # its candidates point away from the nearest edge, which in a corner alternates between the
+    # two walls as the user moves: it does not choose a facing direction again at once
+    repeats = False
     name = "r2fd"
     PARAMS = {
         "normal": Param(

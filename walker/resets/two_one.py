@@ -42,6 +42,8 @@ class TwoOneTurn(ResetPolicy):
                            "redirected by the controller (one more reset frame)"),
     }
 
+    repeats = False  # the direction follows the heading: a second 2:1 turn turns the user back
+
     @property
     def execution(self) -> str:  # type: ignore[override]
         """``"exact"`` with ``exact=True``, else the shared ``"turn"``."""

@@ -28,6 +28,8 @@ import numpy as np
 
 from walker.defaults import (
     CONTACT_MARGIN_M,
+    ESCAPE_CHAIN_MAX,
+    ESCAPE_REPEAT_RAD,
     MAX_RESETS_WITHOUT_PROGRESS,
     MOVING_MAX_STILL_PAUSES,
     MOVING_WALK_AFTER_PAUSES,
@@ -44,7 +46,7 @@ from walker.resets.base import ResetPolicy
 from walker.resets.escape import escape_directions, escape_lookahead_m, escape_margin_rad
 from walker.simulation import frame as K
 from walker.simulation import fused as F
-from walker.simulation.physics import BatchSpace
+from walker.simulation.physics import BatchSpace, Contacts
 from walker.types import SimulationRules
 from walker.world import Environment, ObjectKind, World
 
@@ -364,6 +366,9 @@ class BatchSimulation:
         self.reset_timer, self.post_dyn = z(B, dtype=np.int64), z(B, dtype=np.int64)
         self.reset_gain, self.reset_turn = z(B), z(B)
         self.last_reset_xy = np.full((B, 2), np.nan)
+        # the directions of each slot's current chain of resets (the reset escape's memory)
+        self.chain_dirs = z((B, ESCAPE_CHAIN_MAX, 2))
+        self.chain_n = z(B, dtype=np.int64)
         self._freeze = policy.execution == "freeze"
         self._exact = policy.execution == "exact"
         self.flag = z(B, dtype=np.bool_)
@@ -496,26 +501,23 @@ class BatchSimulation:
         ``stepped``, the frame's step (each body moved from its old pose to its new one); else
         where the bodies are now (the end of a frame whose step was undone). A space not asked
         leaves its columns as they were (nobody reads them)."""
-        pm, vm = self.pm, self.vm
         if physical:
-            if stepped:
-                self.phys_space.step(self.old_phys[:, :2], self.phys[:, :2], self.dt,
-                                     pm.old_centres, pm.centres)
-            else:
-                self.phys_space.place(self.phys[:, :2], pm.centres, self.dt)
-            c = self.phys_space.contacts()
+            c = self._contacts_of(self.phys_space, self.old_phys, self.phys, self.pm, stepped)
             self.pymunk[:, K.C_BODY_STATIC] = c.body_static
             self.pymunk[:, K.C_BODY_MOVING] = c.body_moving
             self.pymunk[:, K.C_BUFFER] = c.buffer
         if virtual:
-            if stepped:
-                self.virt_space.step(self.old_virt[:, :2], self.virt[:, :2], self.dt,
-                                     vm.old_centres, vm.centres)
-            else:
-                self.virt_space.place(self.virt[:, :2], vm.centres, self.dt)
-            c = self.virt_space.contacts()
+            c = self._contacts_of(self.virt_space, self.old_virt, self.virt, self.vm, stepped)
             self.pymunk[:, K.C_VIRTUAL_BODY] = c.body_static | c.body_moving
             self.pymunk[:, K.C_VIRTUAL_BUFFER] = c.buffer
+
+    def _contacts_of(self, space: BatchSpace, old: np.ndarray, new: np.ndarray, m: _Moving,
+                     stepped: bool) -> Contacts:
+        if stepped:
+            space.step(old[:, :2], new[:, :2], self.dt, m.old_centres, m.centres)
+        else:
+            space.place(new[:, :2], m.centres, self.dt)
+        return space.contacts()
 
     # --- trials in and out -----------------------------------------------------------------------
     def _load(self, b: int, trial: TrialPath) -> None:
@@ -536,6 +538,7 @@ class BatchSimulation:
                        (K.M_MIN_CURV, K.M_MAX_CURV)):
             self.acc[b, lo], self.acc[b, hi] = np.inf, -np.inf
         self.last_reset_xy[b] = np.nan
+        self.chain_n[b] = 0
         ps, vs = trial.physical_start, trial.virtual_start
         if self.rules.authors_arithmetic:  # the authors keep their float32 headings unwrapped
             self.phys[b] = [float(np.float32(v)) for v in (ps.x_m, ps.y_m, ps.heading_rad)]
@@ -822,10 +825,21 @@ class BatchSimulation:
         # a reset that starts exactly where the slot's previous one did follows an undone first
         # step: the same direction would loop for ever, so it escapes whatever the rules
         xy = self.phys[slots, :2]
-        stalled = np.all(xy == self.last_reset_xy[slots], axis=1)
+        moved = np.hypot(*(xy - self.last_reset_xy[slots]).T)  # NaN: the trial's first reset
+        stalled = moved == 0.0
         self.last_reset_xy[slots] = xy
         if self.rules.reset_escape:
-            self._escape(slots, dirs, walk_only=False)
+            # the policy's direction must be walkable; it must also not face a nearby edge when
+            # the policy repeats itself (always, or in this chain of resets: docs/model.md#escape)
+            repeats = self._chain_repeats(slots, dirs, moved)
+            if self.policy.repeats:  # its facing direction would be chosen again at once
+                repeats[:] = True
+            for sel, walk_only in ((repeats, False), (~repeats, True)):
+                if sel.any():
+                    sub = np.ascontiguousarray(dirs[sel])
+                    self._escape(slots[sel], sub, walk_only=walk_only)
+                    dirs[sel] = sub
+            self._chain_add(slots, dirs)
         elif stalled.any():
             sub = np.ascontiguousarray(dirs[stalled])
             self._escape(slots[stalled], sub, walk_only=True)
@@ -847,6 +861,30 @@ class BatchSimulation:
             self.pm.cool, self.stall, self._exact,
             *((self.prev, self._authors_turn_step) if self.rules.authors_arithmetic else ()),
         )
+
+    def _chain_repeats(self, slots: np.ndarray, dirs: np.ndarray,
+                       moved: np.ndarray) -> np.ndarray:
+        """Which of these resets repeat their chain (docs/model.md#escape): each starts within
+        the escape's look-ahead of where the slot's previous reset started (a chain; else a new
+        one begins), and its direction is within ESCAPE_REPEAT_RAD of one the chain took."""
+        lookahead = escape_lookahead_m(self.world.user.step_m)
+        out = np.zeros(len(slots), dtype=np.bool_)
+        cos_max = math.cos(ESCAPE_REPEAT_RAD)
+        for i, b in enumerate(slots):
+            if not moved[i] < lookahead:  # NaN: the trial's first reset
+                self.chain_n[b] = 0
+                continue
+            n = min(int(self.chain_n[b]), ESCAPE_CHAIN_MAX)
+            d = dirs[i] / max(math.hypot(*dirs[i]), 1e-300)
+            out[i] = bool(n) and bool((self.chain_dirs[b, :n] @ d >= cos_max).any())
+        return out
+
+    def _chain_add(self, slots: np.ndarray, dirs: np.ndarray) -> None:
+        """Each reset's final direction joins its slot's chain (the latest ESCAPE_CHAIN_MAX)."""
+        for i, b in enumerate(slots):
+            k = int(self.chain_n[b]) % ESCAPE_CHAIN_MAX
+            self.chain_dirs[b, k] = dirs[i] / max(math.hypot(*dirs[i]), 1e-300)
+            self.chain_n[b] += 1
 
     def _escape(self, slots: np.ndarray, dirs: np.ndarray, *, walk_only: bool) -> None:
         """The reset escape (:mod:`walker.resets.escape`) on the policy's directions."""
