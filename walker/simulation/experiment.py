@@ -23,6 +23,7 @@ import signal
 import sys
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -47,6 +48,8 @@ __all__ = [
 
 TRIALS_FILE = "trials.csv"
 MANIFEST_FILE = "study.json"
+LOCK_FILE = ".walker.lock"
+"""Held (``flock``) by the run writing the folder: a second run into it is refused."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -272,7 +275,8 @@ class _ResultsFile:
         data = self.path.read_bytes()
         if data and not data.endswith(b"\n"):
             data = data[: data.rfind(b"\n") + 1]
-            self.path.write_bytes(data)
+            # aside, then renamed: a kill meanwhile leaves the file as it was, never truncated
+            atomic_write(self.path, lambda tmp: tmp.write_bytes(data), fsync=True)
         reader = csv.DictReader(data.decode("utf-8").splitlines())
         header = reader.fieldnames or []
         if header and set(header) != set(RESULT_FIELDS):
@@ -295,12 +299,16 @@ class _ResultsFile:
         os.fsync(self._fh.fileno())
 
     def append(self, results: Iterable[TrialResult]) -> None:
-        for r in results:
-            row = r.row()
-            self._writer.writerow([_format(row[f]) for f in RESULT_FIELDS])
-            self.done[(r.world, r.controller, r.users, r.path, r.user)] = {
-                f: _format(row[f]) for f in RESULT_FIELDS}
-        self._sync()
+        try:
+            for r in results:
+                row = r.row()
+                self._writer.writerow([_format(row[f]) for f in RESULT_FIELDS])
+                self.done[(r.world, r.controller, r.users, r.path, r.user)] = {
+                    f: _format(row[f]) for f in RESULT_FIELDS}
+            self._sync()
+        except OSError as e:  # a full disk: the rows written so far stay, the next run resumes
+            raise ConfigError(f"cannot write {self.path}: {e.strerror or e}; the trials written "
+                              "before are kept, and the same command resumes the run") from None
 
     def close(self) -> None:
         self._fh.close()
@@ -326,6 +334,11 @@ def read_trials(path: str | Path) -> list[dict[str, str]]:
 def _check_manifest(out: Path, study: Study) -> None:
     manifest = study.manifest()
     path = out / MANIFEST_FILE
+    trials = out / TRIALS_FILE
+    if path.exists() and path.stat().st_size == 0 and not _has_rows(trials):
+        # an empty manifest beside no trials: left by an older walker that ran out of disk while
+        # writing it (it is written atomically now); nothing was run into the folder
+        path.unlink()
     if path.exists():
         try:
             old = json.loads(path.read_text())
@@ -337,10 +350,51 @@ def _check_manifest(out: Path, study: Study) -> None:
                 f"{out}: holds results of a different study (differs in: {', '.join(diff)}); "
                 "use another --out folder"
             )
-    elif (out / TRIALS_FILE).exists():
+    elif trials.exists():
         raise ConfigError(f"{out}: has {TRIALS_FILE} but no {MANIFEST_FILE}; use another --out")
     else:
-        path.write_text(json.dumps(manifest, indent=2) + "\n")
+        text = json.dumps(manifest, indent=2) + "\n"
+        atomic_write(path, lambda tmp: tmp.write_text(text), fsync=True)
+
+
+def _has_rows(trials: Path) -> bool:
+    """Whether ``trials`` exists with more than its header line."""
+    try:
+        with open(trials, "rb") as fh:
+            fh.readline()
+            return bool(fh.readline())
+    except FileNotFoundError:
+        return False
+
+
+@contextmanager
+def _folder_lock(out: Path) -> Iterator[None]:
+    """Hold ``out`` for this run (an exclusive ``flock`` on :data:`LOCK_FILE`): a second run into
+    the same folder, in this process or another, is refused instead of losing rows when each
+    rewrites the file with its own (docs/studies.md#output-folder)."""
+    import fcntl
+
+    try:
+        fh = open(out / LOCK_FILE, "a+", encoding="utf-8")  # noqa: SIM115 - held for the run
+    except OSError as e:
+        raise ConfigError(f"cannot write to output folder {out}: {e.strerror or e}") from None
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.seek(0)
+        holder = fh.read(32).strip()
+        fh.close()
+        who = f" (process {holder})" if holder.isdigit() else ""
+        raise ConfigError(f"{out}: another walker run is writing to this folder{who}; wait for "
+                          "it to finish, or use another --out") from None
+    try:
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"{os.getpid()}\n")
+        fh.flush()
+        yield
+    finally:
+        fh.close()  # releases the lock
 
 
 # --- running -------------------------------------------------------------------------------------
@@ -509,6 +563,13 @@ def run_study(
         probe.unlink()
     except OSError as e:
         raise ConfigError(f"cannot write to output folder {out}: {e.strerror or e}") from None
+    with _folder_lock(out):
+        return _run_locked(study, out, workers=workers, scheduler=scheduler, slots=slots,
+                           progress=progress, on_results=on_results)
+
+
+def _run_locked(study: Study, out: Path, *, workers, scheduler, slots, progress,
+                on_results) -> list[dict[str, str]]:
     _check_manifest(out, study)
     results = _ResultsFile(out / TRIALS_FILE)
     try:

@@ -1,0 +1,168 @@
+"""Nothing is lost: concurrent runs into one folder, kills while repairing trials.csv, full disks.
+
+Each case is one a fault campaign found losing or mixing results; the test reproduces it through
+the command line (a second process) or by failing the file system call where the fault strikes.
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from walker.errors import ConfigError
+from walker.simulation import experiment as E
+from walker.simulation.experiment import ControllerSpec, Study, read_trials, run_study
+
+REPO = Path(__file__).resolve().parent.parent
+
+WORLD = """\
+schema: 1
+name: faults
+physical:
+  boundary: [[-3, -3], [3, -3], [3, 3], [-3, 3]]
+virtual:
+  boundary: [[-8, -8], [8, -8], [8, 8], [-8, 8]]
+path:
+  model: waypoints
+  waypoints: {waypoints}
+"""
+
+
+def _world(tmp_path: Path, waypoints: int = 6) -> str:
+    path = tmp_path / "faults.yaml"
+    path.write_text(WORLD.format(waypoints=waypoints))
+    return str(path)
+
+
+def _study(world: str, paths: int = 4) -> Study:
+    return Study(worlds=(world,), controllers=(ControllerSpec(name="s2c"),), paths=paths, seed=0)
+
+
+def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "walker.cli", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=300, **kw)
+
+
+# --- 1. two runs into one folder -----------------------------------------------------------------
+def test_a_second_run_into_a_held_folder_is_refused_and_keeps_its_rows(tmp_path):
+    world = _world(tmp_path)
+    out = tmp_path / "out"
+    assert _cli("run", world, "--controller", "s2c", "--paths", "3", "--out", str(out)).returncode == 0
+    before = (out / "trials.csv").read_bytes()
+    with open(out / E.LOCK_FILE, "a+") as fh:  # another run holds the folder
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fh.seek(0)
+        fh.truncate()
+        fh.write("4242\n")
+        fh.flush()
+        proc = _cli("run", world, "--controller", "s2c", "--paths", "6", "--out", str(out))
+        with pytest.raises(ConfigError, match="another walker run is writing"):
+            run_study(_study(world, paths=6), out, workers=1)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        f"walker: error: {out}: another walker run is writing to this folder (process 4242); "
+        "wait for it to finish, or use another --out"]
+    assert (out / "trials.csv").read_bytes() == before  # untouched
+    # the folder is free again once the holder is gone
+    assert _cli("run", world, "--controller", "s2c", "--paths", "6", "--out",
+                str(out)).returncode == 0
+    assert len(read_trials(out / "trials.csv")) == 6
+
+
+def test_concurrent_runs_into_one_folder_lose_no_trial(tmp_path):
+    """The campaign's case: a 10-path run and a 6-path run started 0.3 s apart into one folder.
+    The second is refused while the first writes; every trial either run reports is kept."""
+    world = _world(tmp_path, waypoints=80)  # the first run takes seconds, the refusal under one
+    out = tmp_path / "out"
+    first = subprocess.Popen(
+        [sys.executable, "-m", "walker.cli", "run", world, "--controller", "s2c", "--paths", "10",
+         "--slots", "1", "--workers", "2", "--out", str(out)],
+        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (out / E.LOCK_FILE).exists() or not (out / E.LOCK_FILE).read_text().strip():
+        assert first.poll() is None and time.monotonic() < deadline, "the first run ended early"
+        time.sleep(0.02)
+    second = _cli("run", world, "--controller", "s2c", "--paths", "6", "--slots", "1",
+                  "--workers", "1", "--out", str(out))
+    assert first.poll() is None, "the first run ended before the second started"
+    _, err1 = first.communicate(timeout=300)
+    assert first.returncode == 0, err1
+    assert second.returncode == 2 and "another walker run is writing" in second.stderr, second
+    assert len(second.stderr.strip().splitlines()) == 1
+    assert sorted(int(r["path"]) for r in read_trials(out / "trials.csv")) == list(range(10))
+
+
+# --- 2. a kill while a torn line is repaired -----------------------------------------------------
+def test_a_kill_while_repairing_a_torn_line_leaves_every_row(tmp_path, monkeypatch):
+    world = _world(tmp_path)
+    out = tmp_path / "out"
+    run_study(_study(world, paths=3), out, workers=1)
+    trials = out / "trials.csv"
+    with open(trials, "a") as fh:
+        fh.write("faults,s2c,mr2c,1,3,0")  # a row torn by a kill
+    damaged = trials.read_bytes()
+
+    def killed(path, write, **kw):  # the repair's data are written aside, then the process dies
+        write(Path(path).with_name(".aside.tmp"))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(E, "atomic_write", killed)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(_study(world, paths=4), out, workers=1)
+    assert trials.read_bytes() == damaged  # never truncated in place
+    monkeypatch.undo()
+    rows = run_study(_study(world, paths=4), out, workers=1)
+    assert sorted(int(r["path"]) for r in rows) == [0, 1, 2, 3]
+
+
+# --- 5. a full disk ------------------------------------------------------------------------------
+def _enospc(*args, **kw):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_a_full_disk_while_writing_the_manifest_leaves_no_empty_manifest(tmp_path, monkeypatch):
+    world = _world(tmp_path)
+    out = tmp_path / "out"
+    monkeypatch.setattr(Path, "write_text", _enospc)
+    with pytest.raises(ConfigError, match="No space left on device"):
+        run_study(_study(world), out, workers=1)
+    monkeypatch.undo()
+    assert not (out / E.MANIFEST_FILE).exists()
+    assert len(run_study(_study(world), out, workers=1)) == 4  # space freed: the run works
+
+
+def test_an_empty_manifest_left_by_an_older_walker_beside_no_trials_is_written_again(tmp_path):
+    world = _world(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / E.MANIFEST_FILE).write_text("")
+    assert len(run_study(_study(world), out, workers=1)) == 4
+
+
+def test_a_full_disk_while_appending_rows_ends_in_one_line_and_resumes(tmp_path, monkeypatch):
+    world = _world(tmp_path)
+    out = tmp_path / "out"
+    real = E._ResultsFile._sync
+    calls = []
+
+    def sync(self):
+        calls.append(1)
+        if len(calls) == 3:  # the header, the first task's rows, then the disk is full
+            _enospc()
+        real(self)
+
+    monkeypatch.setattr(E._ResultsFile, "_sync", sync)
+    with pytest.raises(ConfigError) as info:
+        run_study(_study(world, paths=4), out, workers=1, slots=1)
+    assert "No space left on device" in str(info.value) and "resumes" in str(info.value)
+    assert "\n" not in str(info.value)
+    monkeypatch.undo()
+    rows = run_study(_study(world, paths=4), out, workers=1, slots=1)
+    assert sorted(int(r["path"]) for r in rows) == [0, 1, 2, 3]
+    assert len({r["path"] for r in rows}) == len(rows)  # no row twice
