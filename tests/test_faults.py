@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import os
 import subprocess
 import sys
 import time
@@ -166,3 +167,51 @@ def test_a_full_disk_while_appending_rows_ends_in_one_line_and_resumes(tmp_path,
     rows = run_study(_study(world, paths=4), out, workers=1, slots=1)
     assert sorted(int(r["path"]) for r in rows) == [0, 1, 2, 3]
     assert len({r["path"] for r in rows}) == len(rows)  # no row twice
+
+
+# --- 3. two worlds with the same file name -------------------------------------------------------
+def test_two_worlds_with_one_file_name_are_refused_before_anything_runs(tmp_path):
+    for d in ("x", "y"):
+        (tmp_path / d).mkdir()
+        (tmp_path / d / "world.yaml").write_text(WORLD.format(waypoints=4))
+    out = tmp_path / "out"
+    proc = _cli("compare", str(tmp_path / "x/world.yaml"), str(tmp_path / "y/world.yaml"),
+                "--controllers", "s2c,none", "--paths", "2", "--out", str(out))
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        f"walker: error: {tmp_path / 'y/world.yaml'}: its trials would be labelled 'world' like "
+        f"those of {tmp_path / 'x/world.yaml'} (trials.csv tells worlds apart by file name); "
+        "rename one of the files"]
+    assert not (out / "study.json").exists() and not (out / "trials.csv").exists()
+    study = tmp_path / "s.yaml"
+    study.write_text("schema: 1\nname: s\nworlds: [x/world.yaml, y/world.yaml]\n"
+                     "controllers: [s2c]\npaths: 2\n")
+    proc = _cli("experiment", str(study), "--out", str(out))
+    assert proc.returncode == 2 and "rename one of the files" in proc.stderr
+    (tmp_path / "y/world.yaml").rename(tmp_path / "y/other.yaml")
+    proc = _cli("compare", str(tmp_path / "x/world.yaml"), str(tmp_path / "y/other.yaml"),
+                "--controllers", "s2c,none", "--paths", "2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert len(read_trials(out / "trials.csv")) == 8
+
+
+# --- 14. an empty --out --------------------------------------------------------------------------
+@pytest.mark.parametrize("command", [
+    ["run", "{w}", "--controller", "s2c", "--paths", "1"],
+    ["compare", "{w}", "--controllers", "s2c,none", "--paths", "1"],
+    ["plot", "{w}", "--controller", "s2c"],
+    ["render", "{w}", "--controller", "s2c"],
+    ["plot-world", "{w}"],
+])
+def test_an_empty_out_is_refused(tmp_path, command):
+    world = _world(tmp_path)
+    args = [a.format(w=world) for a in command]
+    for empty in ("", " "):
+        proc = subprocess.run([sys.executable, "-m", "walker.cli", *args, "--out", empty],
+                              cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                              env={**os.environ, "PYTHONPATH": str(REPO)})
+        assert proc.returncode == 2, proc.stderr
+        assert "empty path" in proc.stderr and "Traceback" not in proc.stderr
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["faults.yaml"]  # nothing written
+    with pytest.raises(ConfigError, match="empty path"):
+        run_study(_study(world), "", workers=1)

@@ -22,6 +22,7 @@ from walker.cli.args import (
     EXIT_TRIALS_FAILED,
     EXIT_USAGE,
     _edge_counts,
+    _out_path,
     _Parser,
     _positive_int,
     _seed,
@@ -191,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "obstacle); openrdw: one file, the boundary block then one "
                         "blank-line-separated block per obstacle")
     p.add_argument("files", nargs="+", metavar="FILE", help="the input file(s)")
-    p.add_argument("--out", default=None, metavar="FILE",
+    p.add_argument("--out", type=_out_path, default=None, metavar="FILE",
                    help="the environment file to write (default: standard output)")
     p.add_argument("--name", default=None, help="its name (default: the output file's stem, or "
                    "the first input's)")

@@ -87,13 +87,20 @@ def _world_file(text: str) -> str:
     return text
 
 
+def _out_path(text: str) -> str:
+    """An output file or folder: an empty path would mean the current folder, never meant."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a file or folder, got an empty path")
+    return text
+
+
 def _names(registry) -> str:
     return ", ".join(registry)
 
 
 def add_execution_options(p: argparse.ArgumentParser) -> None:
     """Where results go and what runs them (run, compare, paper, experiment)."""
-    p.add_argument("--out", required=True, metavar="DIR",
+    p.add_argument("--out", type=_out_path, required=True, metavar="DIR",
                    help="output folder: trials.csv (resumable), report.md, stats.json, plots")
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="worker processes (default: all cores; results equal a serial run)")

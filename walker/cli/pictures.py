@@ -44,7 +44,7 @@ def _add_trial_options(p: argparse.ArgumentParser) -> None:
 
 def add_parsers(sub) -> None:
     """Add the rendering subcommands to the ``walker`` subparsers ``sub``."""
-    from walker.cli.args import _positive_int, _seed
+    from walker.cli.args import _out_path, _positive_int, _seed
     from walker.pictures.render import DEFAULT_SIZE
 
     p = sub.add_parser("render", help="animate one walk: physical and virtual panels (GIF/MP4)",
@@ -55,7 +55,8 @@ def add_parsers(sub) -> None:
                        "(--user K).")
     p._sub = "render"
     _add_trial_options(p)
-    p.add_argument("--out", required=True, help="output file: .gif, or .mp4 (needs the 'video' extra)")
+    p.add_argument("--out", type=_out_path, required=True,
+                   help="output file: .gif, or .mp4 (needs the 'video' extra)")
     p.add_argument("--start-frame", type=_seed, default=0,
                    help="first simulation frame drawn (default: %(default)s)")
     p.add_argument("--frames", type=_positive_int, default=300,
@@ -73,7 +74,7 @@ def add_parsers(sub) -> None:
                        "--users N every user's physical trail and user K's virtual one (--user K).")
     p._sub = "plot"
     _add_trial_options(p)
-    p.add_argument("--out", required=True, help="output file (.png, .svg or .pdf)")
+    p.add_argument("--out", type=_out_path, required=True, help="output file (.png, .svg or .pdf)")
     p.add_argument("--dpi", type=_positive_int, default=150, help="resolution (default: %(default)s)")
 
     p = sub.add_parser("plot-world", help="preview a world file: both environments (PNG)",
@@ -83,7 +84,7 @@ def add_parsers(sub) -> None:
     from walker.cli.args import _world_file
 
     p.add_argument("world", type=_world_file, help="world file (YAML)")
-    p.add_argument("--out", default=None,
+    p.add_argument("--out", type=_out_path, default=None,
                    help="output file (.png, .svg or .pdf; default: WORLD-STEM.png in the current folder)")
     p.add_argument("--dpi", type=_positive_int, default=150, help="resolution (default: %(default)s)")
 

@@ -357,6 +357,21 @@ def _check_manifest(out: Path, study: Study) -> None:
         atomic_write(path, lambda tmp: tmp.write_text(text), fsync=True)
 
 
+def _check_world_labels(study: Study) -> None:
+    """Refuse two worlds whose trials would share a ``world`` label: ``trials.csv`` tells worlds
+    apart by it, so the second's rows would replace the first's."""
+    seen: dict[str, str] = {}
+    for wf in study.worlds:
+        label = _load(wf).label
+        if label in seen:
+            same = Path(seen[label]).resolve() == Path(wf).resolve()
+            why = ("is listed twice" if same else
+                   f"its trials would be labelled {label!r} like those of {seen[label]} "
+                   "(trials.csv tells worlds apart by file name); rename one of the files")
+            raise ConfigError(f"{wf}: {why}")
+        seen[label] = wf
+
+
 def _has_rows(trials: Path) -> bool:
     """Whether ``trials`` exists with more than its header line."""
     try:
@@ -555,6 +570,8 @@ def run_study(
     on_results : callable, optional
         Called with each task's results after they are safely written (traces, live tables).
     """
+    if not str(out).strip():  # Path("") is the current folder, which nobody means by it
+        raise ConfigError("the output folder is an empty path")
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -570,6 +587,7 @@ def run_study(
 
 def _run_locked(study: Study, out: Path, *, workers, scheduler, slots, progress,
                 on_results) -> list[dict[str, str]]:
+    _check_world_labels(study)
     _check_manifest(out, study)
     results = _ResultsFile(out / TRIALS_FILE)
     try:
