@@ -215,3 +215,25 @@ def test_an_empty_out_is_refused(tmp_path, command):
         assert sorted(p.name for p in tmp_path.iterdir()) == ["faults.yaml"]  # nothing written
     with pytest.raises(ConfigError, match="empty path"):
         run_study(_study(world), "", workers=1)
+
+
+# --- 4. a file the world names changes between runs ----------------------------------------------
+def test_resume_refuses_a_changed_file_the_world_names(tmp_path):
+    (tmp_path / "t.csv").write_text("x,y\n" + "".join(f"{-2 + 0.05 * i:g},-2\n" for i in range(80)))
+    world = tmp_path / "moving.yaml"
+    world.write_text(
+        "schema: 1\nname: moving\nphysical:\n  boundary: [[-3, -3], [3, -3], [3, 3], [-3, 3]]\n"
+        "  moving_obstacles:\n    - {radius_m: 0.3, motion: trajectory, trajectory: t.csv}\n"
+        "virtual:\n  boundary: [[-8, -8], [8, -8], [8, 8], [-8, 8]]\n"
+        "path:\n  model: waypoints\n  waypoints: 4\n")
+    out = tmp_path / "out"
+    args = ("run", str(world), "--controller", "s2c", "--out", str(out))
+    assert _cli(*args, "--paths", "2").returncode == 0
+    (tmp_path / "t.csv").write_text("x,y\n" + "".join(f"{2 - 0.05 * i:g},2\n" for i in range(40)))
+    proc = _cli(*args, "--paths", "4")
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        f"walker: error: {out}: holds results of a different study (differs in: worlds); "
+        "use another --out folder"]
+    assert len(read_trials(out / "trials.csv")) == 2  # nothing mixed in
+    assert _cli(*args[:-1], str(tmp_path / "new"), "--paths", "4").returncode == 0

@@ -143,14 +143,20 @@ def _sha256(path: str) -> str:
 
 
 def _world_identity(path: str) -> dict:
-    """A world file by name and content, with the environment files it includes (a changed
-    room changes the study; docs/world-format.md#environment-files)."""
-    from walker.files.worldfile import included_files
+    """A world file by name and content, with the environment files it includes and every other
+    file it names (trajectory, waypoint and replay CSVs): a changed file changes the study, so a
+    folder of its trials is not resumed with the new one (docs/studies.md#running-resuming-extending)."""
+    from walker.files.worldfile import included_files, world_files
 
     out: dict = {"file": Path(path).name, "sha256": _sha256(path)}
     inc = [q for q in included_files(path) if q.is_file()]
     if inc:
         out["includes"] = [{"file": q.name, "sha256": _sha256(str(q))} for q in inc]
+    here = Path(os.path.abspath(path)).parent
+    reads = [q for q in world_files(path)[1:] if q not in inc]
+    if reads:  # relative to the world file, so that a moved folder of both still resumes
+        out["reads"] = [{"file": os.path.relpath(q, here), "sha256": _sha256(str(q))}
+                        for q in reads]
     return out
 
 
