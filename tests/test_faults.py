@@ -237,3 +237,33 @@ def test_resume_refuses_a_changed_file_the_world_names(tmp_path):
         "use another --out folder"]
     assert len(read_trials(out / "trials.csv")) == 2  # nothing mixed in
     assert _cli(*args[:-1], str(tmp_path / "new"), "--paths", "4").returncode == 0
+
+
+# --- 12. one line, not a traceback ---------------------------------------------------------------
+def test_bad_schedulers_get_one_line(tmp_path):
+    world = _world(tmp_path)
+    for address, words in (("zzz", "expected a Dask scheduler address"),
+                           ("tcp://127.0.0.1:1", "cannot reach the Dask scheduler")):
+        proc = _cli("run", world, "--controller", "s2c", "--paths", "1", "--scheduler", address,
+                    "--out", str(tmp_path / "out"))
+        assert proc.returncode == 2 and words in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(("damage", "words"), [
+    (lambda out: (out / "study.json").write_text("[1, 2]\n"), "not a study manifest (a JSON list"),
+    (lambda out: (out / "study.json").write_bytes(b"\xff\n"), "unreadable study manifest"),
+    (lambda out: open(out / "trials.csv", "ab").write(b"faults,s2c,mr2c,1,\xff\n"),
+     "trials.csv:4: not a walker trials file (bytes that are not UTF-8 text)"),
+    (lambda out: (out / "trials.csv").write_text(
+        (out / "trials.csv").read_text().replace("faults,s2c,mr2c,1,1,", "faults,s2c,mr2c,X,1,")),
+     "trials.csv:3: not a walker trials file (users 'X' is not a whole number)"),
+])
+def test_a_damaged_output_folder_gets_one_line(tmp_path, damage, words):
+    world = _world(tmp_path)
+    out = tmp_path / "out"
+    assert _cli("run", world, "--controller", "s2c", "--paths", "2", "--out", str(out)).returncode == 0
+    damage(out)
+    proc = _cli("run", world, "--controller", "s2c", "--paths", "3", "--out", str(out))
+    assert proc.returncode == 2, proc.stderr
+    assert words in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr

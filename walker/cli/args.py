@@ -94,6 +94,16 @@ def _out_path(text: str) -> str:
     return text
 
 
+def _scheduler(text: str) -> str:
+    """A Dask scheduler address, ``PROTOCOL://HOST:PORT`` (tcp, tls, ucx, inproc, ws, wss)."""
+    import re
+
+    if not re.fullmatch(r"(tcp|tls|ucx|inproc|ws|wss)://[^\s/:]+(:\d{1,5})?", text):
+        raise argparse.ArgumentTypeError(f"expected a Dask scheduler address such as "
+                                         f"tcp://127.0.0.1:8786, got {text!r}")
+    return text
+
+
 def _names(registry) -> str:
     return ", ".join(registry)
 
@@ -104,7 +114,7 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
                    help="output folder: trials.csv (resumable), report.md, stats.json, plots")
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="worker processes (default: all cores; results equal a serial run)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+    p.add_argument("--scheduler", type=_scheduler, default=None, metavar="tcp://HOST:PORT",
                    help="run on a Dask cluster instead (needs the 'dask' extra)")
     p.add_argument("--slots", type=_positive_int, default=16, metavar="K",
                    help="trials simulated in lockstep per task (default: %(default)s; results "

@@ -48,6 +48,8 @@ __all__ = [
 
 TRIALS_FILE = "trials.csv"
 MANIFEST_FILE = "study.json"
+DASK_CONNECT_TIMEOUT_S = 10
+"""How long a run waits for ``--scheduler`` to answer before it gives up with one line."""
 LOCK_FILE = ".walker.lock"
 """Held (``flock``) by the run writing the folder: a second run into it is refused."""
 
@@ -283,7 +285,13 @@ class _ResultsFile:
             data = data[: data.rfind(b"\n") + 1]
             # aside, then renamed: a kill meanwhile leaves the file as it was, never truncated
             atomic_write(self.path, lambda tmp: tmp.write_bytes(data), fsync=True)
-        reader = csv.DictReader(data.decode("utf-8").splitlines())
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as e:
+            line = data[: e.start].count(b"\n") + 1
+            raise ConfigError(f"{self.path}:{line}: not a walker trials file (bytes that are not "
+                              "UTF-8 text)") from None
+        reader = csv.DictReader(text.splitlines())
         header = reader.fieldnames or []
         if header and set(header) != set(RESULT_FIELDS):
             missing = [f for f in RESULT_FIELDS if f not in header]
@@ -298,7 +306,13 @@ class _ResultsFile:
                 raise ConfigError(f"{self.path}: not a walker trials file (a row has "
                                   f"{'fewer' if None in row.values() else 'more'} cells than "
                                   "the header)")
-            self.done[_key(row)] = row
+            try:
+                key = _key(row)
+            except ValueError:
+                bad = next(k for k in ("users", "path", "user") if not row[k].strip().isdigit())
+                raise ConfigError(f"{self.path}:{reader.line_num}: not a walker trials file "
+                                  f"({bad} {row[bad]!r} is not a whole number)") from None
+            self.done[key] = row
 
     def _sync(self) -> None:
         self._fh.flush()
@@ -347,9 +361,12 @@ def _check_manifest(out: Path, study: Study) -> None:
         path.unlink()
     if path.exists():
         try:
-            old = json.loads(path.read_text())
-        except (OSError, ValueError) as e:
+            old = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:  # UnicodeDecodeError is a ValueError
             raise ConfigError(f"{path}: unreadable study manifest ({e})") from None
+        if not isinstance(old, dict):
+            raise ConfigError(f"{path}: not a study manifest (a JSON {type(old).__name__}, "
+                              "expected an object); use another --out folder")
         if old != manifest:
             diff = [k for k in {**old, **manifest} if old.get(k) != manifest.get(k)]
             raise ConfigError(
@@ -545,7 +562,12 @@ def _dask(tasks: Sequence[_Task], scheduler: str) -> Iterator[list[TrialResult]]
         raise DependencyNotInstalled(
             "--scheduler needs Dask: pip install 'walker[dask]'"
         ) from None
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+    except (OSError, ValueError, TypeError) as e:  # no scheduler there, or not an address
+        raise ConfigError(f"cannot reach the Dask scheduler at {scheduler!r}: "
+                          f"{str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+    with client:
         futures = client.map(_run_task, tasks, pure=False)
         for f in as_completed(futures):
             yield f.result()
