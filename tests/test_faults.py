@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from walker.errors import ConfigError
 from walker.simulation import experiment as E
@@ -267,3 +268,37 @@ def test_a_damaged_output_folder_gets_one_line(tmp_path, damage, words):
     proc = _cli("run", world, "--controller", "s2c", "--paths", "3", "--out", str(out))
     assert proc.returncode == 2, proc.stderr
     assert words in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+
+
+# --- 13. walker import --out ---------------------------------------------------------------------
+SQUARE = "-5.0,-5.0\n5.0,-5.0\n5.0,5.0\n-5.0,5.0\n"
+
+
+def test_import_never_replaces_a_device_a_pipe_a_folder_or_its_input(tmp_path):
+    space = tmp_path / "lab.txt"
+    space.write_text(SQUARE)
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    (tmp_path / "folder").mkdir()
+    for out, words in ((fifo, "is not a regular file"), (tmp_path / "folder", "is a folder"),
+                       (space, "is the input file")):
+        proc = _cli("import", "openrdw", str(space), "--out", str(out))
+        assert proc.returncode == 2 and words in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1
+    assert fifo.is_fifo() and (tmp_path / "folder").is_dir() and space.read_text() == SQUARE
+
+
+def test_import_escapes_control_characters_in_names(tmp_path):
+    from walker.files.worldfile import load_environment
+
+    space = tmp_path / "odd\nname\x07.txt"
+    space.write_text(SQUARE)
+    out = tmp_path / "env.yaml"
+    name = 'a"b\\c\x1b[31m\u2028d'
+    proc = _cli("import", "openrdw", str(space), "--name", name, "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    text = out.read_text()
+    assert all(c.isprintable() or c == "\n" for c in text) and text.count("\n") == 6
+    assert len(load_environment(out).boundary) == 4  # walker reads it
+    data = yaml.safe_load(text)
+    assert data["name"] == name and data["description"].endswith(space.name)

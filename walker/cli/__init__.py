@@ -418,11 +418,37 @@ def _cmd_import(args) -> int:
     if out is None:
         sys.stdout.write(text)
         return EXIT_OK
+    _check_import_target(out, args.files)
     atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
     k = len(geo.obstacles)
     print(f"wrote {out}: a boundary of {len(geo.boundary)} vertices and {k} obstacle"
           f"{'' if k == 1 else 's'}; include it with 'physical: {{include: {out.name}}}'")
     return EXIT_OK
+
+
+def _check_import_target(out: Path, inputs) -> None:
+    """``walker import --out`` writes a new file or replaces an environment file: never a device,
+    a pipe or a folder (the rename would replace the node itself), never one of its inputs."""
+    import os
+    import stat
+
+    try:
+        st = out.stat()
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise ConfigError(f"--out {str(out)!r}: {e.strerror or e}") from None
+    if not stat.S_ISREG(st.st_mode):
+        what = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise ConfigError(f"--out {str(out)!r} is {what}; expected the environment file to write")
+    for f in inputs:
+        try:
+            same = os.path.samefile(out, f)
+        except OSError:
+            continue
+        if same:
+            raise ConfigError(f"--out {str(out)!r} is the input file {f!r}; write the "
+                              "environment to another file")
 
 
 def _cmd_list(args) -> int:

@@ -215,8 +215,9 @@ def _ring(ring: Sequence[Sequence[float]]) -> str:
 
 def environment_yaml(geo: Geometry, *, name: str, description: str) -> str:
     """The text of a schema-1 environment file holding ``geo`` (vertices exactly as read)."""
-    desc = description.replace("\\", "\\\\").replace('"', '\\"')
-    lines = [f"# {description}", "schema: 1", f"name: {_quote(name)}", f'description: "{desc}"',
+    comment = "".join(c if c.isprintable() else "?" for c in description)  # one line
+    lines = [f"# {comment}", "schema: 1", f"name: {_quote(name)}",
+             f"description: {_quote(description)}",
              "environment:", f"  boundary: {_ring(geo.boundary)}"]
     if geo.obstacles:
         lines.append("  obstacles:")
@@ -225,7 +226,19 @@ def environment_yaml(geo: Geometry, *, name: str, description: str) -> str:
 
 
 def _quote(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """``s`` as a YAML double-quoted scalar that reads back exactly: quotes and backslashes
+    escaped, and every character that is not printable (controls, line and paragraph
+    separators, a byte-order mark; a name or a file name may hold any) as ``\\uXXXX`` or
+    ``\\UXXXXXXXX``."""
+    out = []
+    for c in s:
+        if c in '"\\':
+            out.append("\\" + c)
+        elif c.isprintable() and c not in "\u2028\u2029\u0085\ufeff":
+            out.append(c)
+        else:
+            out.append(f"\\u{ord(c):04x}" if ord(c) < 0x10000 else f"\\U{ord(c):08x}")
+    return '"' + "".join(out) + '"'
 
 
 def _xy_lines(ring) -> list[str]:
