@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from walker.errors import ConfigError
 from walker.simulation import experiment as E
@@ -302,3 +304,37 @@ def test_import_escapes_control_characters_in_names(tmp_path):
     assert len(load_environment(out).boundary) == 4  # walker reads it
     data = yaml.safe_load(text)
     assert data["name"] == name and data["description"].endswith(space.name)
+
+
+# --- 11. a CSV of blank lines --------------------------------------------------------------------
+def test_a_csv_of_blank_lines_is_read_in_little_memory(tmp_path):
+    import resource
+
+    from walker.files.worldcheck import MAX_CSV_BYTES
+
+    (tmp_path / "t.csv").write_bytes(b"5,5\n" + b"\n" * (MAX_CSV_BYTES - 16))
+    world = tmp_path / "w.yaml"
+    world.write_text(
+        "schema: 1\nphysical:\n  boundary: [[0, 0], [10, 0], [10, 10], [0, 10]]\n"
+        "  moving_obstacles:\n    - {radius_m: 0.5, motion: trajectory, trajectory: t.csv}\n"
+        "virtual:\n  boundary: [[0, 0], [20, 0], [20, 20], [0, 20]]\n")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    proc = _cli("validate", str(world))
+    assert proc.returncode == 0, proc.stderr
+    peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    assert max(peak_kib, before) < 1_000_000  # KiB: the 64 MiB file, not 7 GB of line objects
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.sampled_from(["\n", "\r", "\r\n", "\x0b", "\x0c", "\x85", "\u2028", " ", "\t",
+                                 "#", "1", ",", "2.5", "x", "\x1c", "\ufeff"]), max_size=40))
+def test_csv_lines_are_those_of_splitlines(tmp_path_factory, parts):
+    """The streaming scan keeps exactly the rows (and line numbers) of str.splitlines."""
+    from walker.files.worldcheck import _csv_lines
+
+    text = "".join(parts)
+    f = tmp_path_factory.mktemp("csv") / "a.csv"
+    f.write_bytes(text.encode("utf-8"))
+    decoded = text.encode("utf-8").decode("utf-8-sig")
+    expected = [(n, s.strip()) for n, s in enumerate(decoded.splitlines(), 1)]
+    assert _csv_lines(f) == [(n, s) for n, s in expected if s and not s.startswith("#")]

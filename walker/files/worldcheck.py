@@ -48,6 +48,8 @@ _COORDINATE = Param(name="coordinate", default=0.0, kind=float, low=-COORDINATE_
                     high=COORDINATE_LIMIT_M, unit="m", doc="a vertex coordinate",
                     cite="walker: docs/world-format.md#environments-physical-virtual")
 _REASON_AT = re.compile(r"^(.*)\[(\S+) (\S+)\]$")
+_LINE_CONTENT = re.compile("[^\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]+")
+"""A run of characters between line breaks, the breaks being those of :meth:`str.splitlines`."""
 
 
 def _is_xy(row: str) -> bool:
@@ -77,8 +79,20 @@ def _csv_lines(p: Path) -> list[tuple[int, str]]:
     except UnicodeDecodeError as e:
         row = data.count(b"\n", 0, e.start) + 1
         raise ValueError(f"row {row}: not UTF-8 text") from None
-    lines = [(row, raw.strip()) for row, raw in enumerate(text.splitlines(), 1)]
-    lines = [(row, t) for row, t in lines if t and not t.startswith("#")]
+    # the runs between line breaks (str.splitlines' breaks), found in C: blank lines, however
+    # many, cost no Python objects; the rows kept stop one past what any reader accepts
+    lines: list[tuple[int, str]] = []
+    row, end = 1, 0
+    for m in _LINE_CONTENT.finditer(text):
+        start = m.start()
+        row += (start - end) - text.count("\r\n", end, start)  # the breaks in between
+        end = m.end()
+        content = m.group().strip()
+        if content and not content.startswith("#"):
+            lines.append((row, content))
+            if len(lines) > MAX_TRAJECTORY_FRAMES + 1:  # + a header row
+                raise ValueError(f"has more than {MAX_TRAJECTORY_FRAMES} rows; expected at most "
+                                 f"{MAX_TRAJECTORY_FRAMES}")
     return lines
 
 
