@@ -338,3 +338,23 @@ def test_csv_lines_are_those_of_splitlines(tmp_path_factory, parts):
     decoded = text.encode("utf-8").decode("utf-8-sig")
     expected = [(n, s.strip()) for n, s in enumerate(decoded.splitlines(), 1)]
     assert _csv_lines(f) == [(n, s) for n, s in expected if s and not s.startswith("#")]
+
+
+# --- 10. absurd numbers of paths -----------------------------------------------------------------
+def test_an_absurd_number_of_paths_is_refused_at_once(tmp_path):
+    from walker.defaults import MAX_PATHS
+
+    world = _world(tmp_path)
+    out = tmp_path / "out"
+    proc = _cli("run", world, "--controller", "s2c", "--paths", "1000000000000", "--out", str(out))
+    assert proc.returncode == 2 and f"expected at most {MAX_PATHS:,} paths" in proc.stderr
+    study = tmp_path / "s.yaml"
+    for value in ("1e9", "1000000000"):
+        study.write_text(f"schema: 1\nname: s\nworlds: [faults.yaml]\ncontrollers: [s2c]\n"
+                         f"paths: {value}\n")
+        proc = _cli("experiment", str(study), "--out", str(out))
+        assert proc.returncode == 2 and "s.yaml:5 paths: expected an integer in [1, 1e+06]" \
+            in proc.stderr, proc.stderr
+    with pytest.raises(ConfigError, match="expected 1 to 1,000,000 paths"):
+        run_study(_study(world, paths=MAX_PATHS + 1), out, workers=1)
+    assert not out.exists()

@@ -16,6 +16,7 @@ from walker.params import Param
 __all__ = [
     "USER_PARAMS",
     "MAX_USERS",
+    "MAX_PATHS",
     "USER_BODY_SIDES",
     "WAYPOINT_PARAMS",
     "ORCA_PARAMS",
@@ -75,6 +76,9 @@ CURVATURE_RADIUS_M = 7.5
 # --- the simulated user (paper §"Simulated Environment"; docs/model.md#user) --------------------
 MAX_USERS = 64
 """Most users in one physical room (a trial of N users takes N slots of a batch)."""
+MAX_PATHS = 1_000_000
+"""Most paths per world of one run (walker; the paper walks 100): a run plans its trials before
+the first one starts, so a mistyped count is refused at once instead of filling the memory."""
 USER_BODY_SIDES = 16
 """Sides of the regular polygon that stands for another user's body in a user's physical world
 (the body circle's edges are at 98 % of its radius; docs/model.md#users)."""

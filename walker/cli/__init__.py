@@ -24,6 +24,7 @@ from walker.cli.args import (
     _edge_counts,
     _out_path,
     _Parser,
+    _paths,
     _positive_int,
     _seed,
     _users,
@@ -94,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "experiments (bundled worlds exp1..exp4, the authors' rules) and put "
                        "walker's Table 1 and medians next to the published values (paper.md).")
     p._sub = "paper"
-    p.add_argument("--paths", type=_positive_int, default=100, metavar="N",
+    p.add_argument("--paths", type=_paths, default=100, metavar="N",
                    help="paths per experiment (default: %(default)s, as in the paper)")
     p.add_argument("--seed", type=_seed, default=None,
                    help=f"run seed (default: {DEFAULT_SEED}; with --rng c_rand {AUTHORS_SEED}, "
@@ -114,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "write its report.")
     p._sub = "experiment"
     p.add_argument("study", type=_world_file, metavar="STUDY", help="study file (YAML)")
-    p.add_argument("--paths", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--paths", type=_paths, default=None, metavar="N",
                    help="paths per world and sweep point (default: the study file's 'paths')")
     p.add_argument("--seed", type=_seed, default=None,
                    help="run seed (default: the study file's 'seed')")
@@ -142,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "memory growth over many paths, the time of 'walker paper' and "
                        "user-frames/s with several users in the Exp 2 room.")
     p._sub = "bench"
-    p.add_argument("--paths", type=_positive_int, default=16, metavar="N",
+    p.add_argument("--paths", type=_paths, default=16, metavar="N",
                    help="paths of each frames/s run (default: %(default)s)")
     p.add_argument("--slots", type=_positive_int, default=16, metavar="K",
                    help="trials in lockstep in the frames/s runs (default: %(default)s; 1 "

@@ -36,6 +36,16 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _paths(text: str) -> int:
+    """A number of paths: a positive integer up to MAX_PATHS."""
+    from walker.defaults import MAX_PATHS
+
+    n = _positive_int(text)
+    if n > MAX_PATHS:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_PATHS:,} paths, got {text!r}")
+    return n
+
+
 def _seed(text: str) -> int:
     try:
         v = int(text)
@@ -147,7 +157,7 @@ def add_trial_options(p: argparse.ArgumentParser, *, multi: bool, one_path: bool
         p.add_argument("--path", type=_seed, default=0, metavar="K",
                        help="which path: its index, as in trials.csv (default: %(default)s)")
     else:
-        p.add_argument("--paths", type=_positive_int, default=100, metavar="N",
+        p.add_argument("--paths", type=_paths, default=100, metavar="N",
                        help="how many paths: indices 0..N-1, the same for every controller "
                             "(default: %(default)s)")
     p.add_argument("--seed", type=_seed, default=0, help="run seed (default: %(default)s)")

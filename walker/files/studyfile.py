@@ -31,7 +31,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from walker.defaults import ARITHMETIC_MODES, MAX_USERS, PATH_RNGS
+from walker.defaults import ARITHMETIC_MODES, MAX_PATHS, MAX_USERS, PATH_RNGS
 from walker.errors import WorldError, suggest
 from walker.files.yamlfile import MAX_FILE_BYTES, Node, Reader, decode, parse_tree
 from walker.params import Param
@@ -47,7 +47,8 @@ _SWEEP_KEYS = ("room_size_m", "path_model", "reset")
 _SIZE = Param(name="room_size_m", default=10.0, kind=float, low=0.0, low_open=True, high=1e4,
               unit="m", cite="docs/model.md#sweeps", doc="the physical room's longer side")
 _CONTROLLER_KEYS = ("name", "params", "reset", "reset_params")
-_PATHS = Param(name="paths", default=100, kind=int, low=1, cite="paper §Experiment Design (100 paths)",
+_PATHS = Param(name="paths", default=100, kind=int, low=1, high=MAX_PATHS,
+               cite="paper §Experiment Design (100 paths)",
                doc="paths per world")
 _SEED = Param(name="seed", default=0, kind=int, low=0, cite="docs/model.md#random-streams", doc="run seed")
 _FLAG = Param(name="authors_antiparallel", default=False, kind=bool, cite="docs/differences.md#antiparallel",

@@ -598,8 +598,12 @@ def run_study(
     on_results : callable, optional
         Called with each task's results after they are safely written (traces, live tables).
     """
+    from walker.defaults import MAX_PATHS
+
     if not str(out).strip():  # Path("") is the current folder, which nobody means by it
         raise ConfigError("the output folder is an empty path")
+    if not 1 <= study.paths <= MAX_PATHS:
+        raise ConfigError(f"paths: expected 1 to {MAX_PATHS:,} paths per world, got {study.paths}")
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
