@@ -12,10 +12,11 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from walker.errors import WorldError
-from walker.files.bundle import WorldBundle, bundle_world, materialise
+from walker.files.bundle import WorldBundle, bundle_world, load_bundle
 from walker.files.worldfile import load_world, world_files
 from walker.simulation.experiment import ControllerSpec, Study, run_study
 
@@ -64,21 +65,22 @@ def test_world_files_names_every_file_the_world_reads(tmp_path):
                                   tmp_path / "common-csv" / "visitor.csv"]
 
 
-def test_a_bundle_unpacks_elsewhere_into_the_same_world(tmp_path):
+def test_a_bundle_loads_elsewhere_into_the_same_world(tmp_path):
     world = lab(tmp_path)
     bundle = bundle_world(world)
-    assert [rel for rel, _, _ in bundle.files] == [
-        "lab/lab.yaml", "lab/paths/route.csv", "common-csv/visitor.csv"]
+    assert [p for p, _, _ in bundle.files] == [str(world), str(tmp_path / "lab/paths/route.csv"),
+                                               str(tmp_path / "common-csv/visitor.csv")]
     for _, data, sha in bundle.files:
         assert hashlib.sha256(data).hexdigest() == sha
+    here = load_world(world)
     shutil.rmtree(tmp_path / "lab")  # the worker's machine has none of the files
     shutil.rmtree(tmp_path / "common-csv")
-    path = materialise(bundle, tmp_path / "cache")
-    assert path == tmp_path / "cache" / bundle.digest / "lab" / "lab.yaml"
-    assert materialise(bundle, tmp_path / "cache") == path  # a second unpack keeps the files
-    again = load_world(path)
-    assert again.name == "lab"
+    again = load_bundle(bundle)
+    assert again.name == "lab" and again.label == here.label
     assert again.physical.moving_obstacles[0].trajectory.shape == (400, 2)
+    assert np.array_equal(again.physical.moving_obstacles[0].trajectory,
+                          here.physical.moving_obstacles[0].trajectory)
+    assert not list(tmp_path.iterdir())  # and it wrote nothing
 
 
 def test_a_corrupted_bundle_is_refused(tmp_path):
@@ -87,14 +89,7 @@ def test_a_corrupted_bundle_is_refused(tmp_path):
     bad = WorldBundle((bundle.files[0], (rel, data.replace(b"5,5", b"5,6"), sha),
                        bundle.files[2]))
     with pytest.raises(WorldError, match="route.csv.*does not match its SHA-256"):
-        materialise(bad, tmp_path / "cache")
-
-
-def test_a_stale_cache_file_is_rewritten(tmp_path):
-    bundle = bundle_world(lab(tmp_path))
-    path = materialise(bundle, tmp_path / "cache")
-    path.write_text("schema: 1\n")  # left half-written or tampered with
-    assert materialise(bundle, tmp_path / "cache").read_text() == LAB_WORLD
+        load_bundle(bad)
 
 
 def _start(cmd: list[str], cwd: Path) -> subprocess.Popen:
@@ -165,11 +160,12 @@ def test_included_environments_and_recorded_walks_travel_with_the_world(tmp_path
                      "virtual: {boundary: [[-50, -50], [50, -50], [50, 50], [-50, 50]]}\n"
                      "path: {model: replay, file: ../walks/walk.csv}\n")
     bundle = bundle_world(world)
-    assert sorted(rel for rel, _, _ in bundle.files) == ["rooms/room.yaml", "w/w.yaml",
-                                                         "walks/walk.csv"]
+    assert sorted(Path(p).relative_to(tmp_path).as_posix() for p, _, _ in bundle.files) == [
+        "rooms/room.yaml", "w/w.yaml", "walks/walk.csv"]
+    assert bundle.includes == (str(tmp_path / "rooms" / "room.yaml"),)
     for folder in ("rooms", "walks", "w"):
         shutil.rmtree(tmp_path / folder)
     from walker.paths import generate_trial
 
-    again = load_world(materialise(bundle, tmp_path / "cache"))
+    again = load_bundle(bundle)
     assert len(generate_trial(again, 0, 0).entries) > 0

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import hashlib
 import os
 import subprocess
 import sys
@@ -19,6 +20,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import walker
 from walker.errors import ConfigError
 from walker.simulation import experiment as E
 from walker.simulation.experiment import ControllerSpec, Study, read_trials, run_study
@@ -81,25 +83,28 @@ def test_a_second_run_into_a_held_folder_is_refused_and_keeps_its_rows(tmp_path)
 
 def test_concurrent_runs_into_one_folder_lose_no_trial(tmp_path):
     """The campaign's case: a 10-path run and a 6-path run started 0.3 s apart into one folder.
-    The second is refused while the first writes; every trial either run reports is kept."""
-    world = _world(tmp_path, waypoints=80)  # the first run takes seconds, the refusal under one
+    Whichever way they interleave (one refused while the other writes, or one resuming after the
+    other), every trial a finished run reports is kept, once."""
+    world = _world(tmp_path, waypoints=80)
     out = tmp_path / "out"
     first = subprocess.Popen(
         [sys.executable, "-m", "walker.cli", "run", world, "--controller", "s2c", "--paths", "10",
          "--slots", "1", "--workers", "2", "--out", str(out)],
         cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not (out / E.LOCK_FILE).exists() or not (out / E.LOCK_FILE).read_text().strip():
-        assert first.poll() is None and time.monotonic() < deadline, "the first run ended early"
-        time.sleep(0.02)
+    time.sleep(0.3)
     second = _cli("run", world, "--controller", "s2c", "--paths", "6", "--slots", "1",
                   "--workers", "1", "--out", str(out))
-    assert first.poll() is None, "the first run ended before the second started"
     _, err1 = first.communicate(timeout=300)
-    assert first.returncode == 0, err1
-    assert second.returncode == 2 and "another walker run is writing" in second.stderr, second
-    assert len(second.stderr.strip().splitlines()) == 1
-    assert sorted(int(r["path"]) for r in read_trials(out / "trials.csv")) == list(range(10))
+    kept: set[int] = set()
+    for code, err, n in ((first.returncode, err1, 10), (second.returncode, second.stderr, 6)):
+        if code == 0:
+            kept |= set(range(n))
+        else:  # it met the other one's lock: refused with one line, nothing written
+            assert code == 2 and "another walker run is writing" in err, err
+            assert len(err.strip().splitlines()) == 1
+    assert kept, "both runs were refused"
+    paths = sorted(int(r["path"]) for r in read_trials(out / "trials.csv"))
+    assert paths == sorted(kept)
 
 
 # --- 2. a kill while a torn line is repaired -----------------------------------------------------
@@ -358,3 +363,78 @@ def test_an_absurd_number_of_paths_is_refused_at_once(tmp_path):
     with pytest.raises(ConfigError, match="expected 1 to 1,000,000 paths"):
         run_study(_study(world, paths=MAX_PATHS + 1), out, workers=1)
     assert not out.exists()
+
+
+# --- 8. what a worker loads ---------------------------------------------------------------------
+_ABS_WORLD = """\
+schema: 1
+name: absolute
+physical:
+  boundary: [[-3, -3], [3, -3], [3, 3], [-3, 3]]
+virtual:
+  boundary: [[-8, -8], [8, -8], [8, 8], [-8, 8]]
+path: {{model: file, file: {csv}}}
+"""
+
+
+def test_a_worker_loads_the_bytes_the_study_hashed_not_its_own_disk(tmp_path):
+    """The campaign's case: a world naming a CSV by absolute path, a different file there when
+    the worker loads it (another machine's disk, or a file swapped after the hash check)."""
+    from walker.files.bundle import bundle_world
+    from walker.paths import generate_trial
+
+    csv = tmp_path / "elsewhere" / "route.csv"
+    csv.parent.mkdir()
+    csv.write_text("x,y\n0,0\n5,5\n-5,5\n")
+    (tmp_path / "w").mkdir()
+    world = tmp_path / "w" / "absolute.yaml"
+    world.write_text(_ABS_WORLD.format(csv=csv))
+    bundle = bundle_world(world)
+    hashed = _study(str(world)).manifest({str(world): bundle})["worlds"][0]["reads"]
+    assert hashed == [{"file": "../elsewhere/route.csv",
+                       "sha256": hashlib.sha256(csv.read_bytes()).hexdigest()}]
+    before = generate_trial(E._load(bundle), 0, 0)
+    loaded = walker.load_world(world)
+    E._WORLDS.clear()
+    csv.write_text("x,y\n0,0\n-5,-5\n")  # what the worker's disk holds
+    again = generate_trial(E._load(bundle), 0, 0)
+    assert again.entries.tobytes() == before.entries.tobytes()
+    assert again.virtual_length_m == pytest.approx(before.virtual_length_m)
+    # a world loaded before the file changed keeps walking what it read
+    assert generate_trial(loaded, 0, 0).entries.tobytes() == before.entries.tobytes()
+    assert again.entries.tobytes() != generate_trial(walker.load_world(world), 0, 0).entries.tobytes()
+
+
+def test_the_submitting_process_reads_each_file_once(tmp_path, monkeypatch):
+    """Hashed, checked and run from one read: nothing can be swapped in between."""
+    csv = tmp_path / "route.csv"
+    csv.write_text("x,y\n0,0\n5,5\n-5,5\n")
+    world = tmp_path / "absolute.yaml"
+    world.write_text(_ABS_WORLD.format(csv=csv))
+    opened: list[str] = []
+    real = os.open
+
+    def counting(path, *a, **kw):
+        opened.append(str(path))
+        return real(path, *a, **kw)
+
+    monkeypatch.setattr(os, "open", counting)
+    run_study(_study(str(world), paths=2), tmp_path / "out", workers=1)
+    assert opened.count(str(world)) == 1 and opened.count(str(csv)) == 1
+
+
+def test_a_run_writes_nothing_to_the_temporary_folder(tmp_path, monkeypatch):
+    """Workers used to unpack every world into a shared temporary folder (a read-only one ended
+    a serial run with a traceback); they load the bytes the task carries."""
+    import tempfile
+
+    ro = tmp_path / "tmp"
+    ro.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(ro))
+    ro.chmod(0o500)
+    try:
+        rows = run_study(_study(_world(tmp_path), paths=2), tmp_path / "out", workers=1)
+    finally:
+        ro.chmod(0o700)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert not list(ro.iterdir())

@@ -182,13 +182,14 @@ def test_experiment_paths_and_seed_override_the_study_file(tmp_path):
 
 def test_a_room_bundles_with_its_environment_files(tmp_path):
     """A remote worker gets the room and both included files, in the same layout."""
-    from walker.files.bundle import bundle_world, materialise
+    from walker.files.bundle import bundle_world, load_bundle
 
     room = ROOT / "worlds" / "rooms" / "openrdw-T-1.yaml"
     b = bundle_world(room)
-    assert [rel for rel, _, _ in b.files] == ["rooms/openrdw-T-1.yaml",
-                                               "environments/openrdw-T-1.yaml",
-                                               "environments/openrdw-open.yaml"]
-    here, there = walker.load_world(room), walker.load_world(materialise(b, tmp_path))
+    assert [Path(p).relative_to(ROOT / "worlds").as_posix() for p, _, _ in b.files] == [
+        "rooms/openrdw-T-1.yaml", "environments/openrdw-T-1.yaml",
+        "environments/openrdw-open.yaml"]
+    assert b.includes == tuple(p for p, _, _ in b.files[1:])
+    here, there = walker.load_world(room), load_bundle(b)
     assert np.array_equal(here.physical.boundary, there.physical.boundary)
     assert np.array_equal(here.physical.obstacles[0], there.physical.obstacles[0])

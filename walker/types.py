@@ -135,6 +135,10 @@ class PathSpec:
     per path (path k takes ``start[k]``; :attr:`per_path`)."""
     per_path: bool = False
     """``start`` was written as a list: one start per path, and no path beyond the list."""
+    recorded: np.ndarray | None = field(default=None, compare=False, repr=False)
+    """The rows of ``params["file"]`` as read when the world was loaded (``file``: x,y; ``replay``:
+    x,y,t), read-only: paths are generated from these, never from the file again, so a file
+    changed or swapped afterwards (or another machine's file of that name) cannot change a trial."""
 
     def start_of(self, path_index: int) -> StartPose | None:
         """The fixed start of path ``path_index`` (None: drawn); a ConfigError for a path beyond

@@ -9,6 +9,7 @@ their first position; the simulation rewrites their vertices every frame.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ from walker.types import (
     ResetSetting,
     SimulationRules,
     UserSpec,
+    frozen_array,
 )
 
 __all__ = ["Environment", "World", "ObjectKind", "regular_polygon", "place_moving_obstacles",
@@ -322,9 +324,18 @@ def _complete_path(path: PathSpec) -> PathSpec:
         raise ConfigError(f"unknown path model {path.model!r}{suggest(path.model, PATH_MODEL_PARAMS)}")
     params = resolve_params(PATH_MODEL_PARAMS[path.model], path.params,
                             owner=f"path model {path.model!r}")
-    if dict(path.params) == params:
-        return path
-    return PathSpec(model=path.model, params=MappingProxyType(params))
+    if dict(path.params) != params:
+        path = dataclasses.replace(path, params=MappingProxyType(params))
+    if path.model in ("file", "replay") and path.recorded is None:  # built without the loader
+        from walker.files.worldcheck import read_xy_csv, read_xyt_csv
+
+        if path.model == "file":
+            recorded = read_xy_csv(str(params["file"]))
+        else:
+            xy, t = read_xyt_csv(str(params["file"]))
+            recorded = frozen_array(np.column_stack([xy, t]), shape_tail=(3,))
+        path = dataclasses.replace(path, recorded=recorded)
+    return path
 
 
 @dataclass(frozen=True, eq=False)

@@ -37,5 +37,8 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], T], *, fsync: 
     except OSError as e:
         raise ConfigError(f"cannot write {str(path)!r}: {e.strerror or e}") from e
     finally:
-        tmp.unlink(missing_ok=True)
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:  # a read-only file system: nothing was written there to clean up
+            pass
     return result

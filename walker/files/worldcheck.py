@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import stat
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ from shapely.geometry import Polygon
 
 from walker.defaults import MAX_SAMPLING_TRIES
 from walker.errors import WorldError
+from walker.files.reading import read_named
 from walker.files.yamlfile import Node, Reader, describe, show
 from walker.params import Param
 from walker.types import PathSpec, UserSpec, frozen_array
@@ -65,15 +65,14 @@ def _csv_lines(p: Path) -> list[tuple[int, str]]:
     """The non-blank, non-``#`` lines of a CSV file (at most MAX_CSV_BYTES, UTF-8) with their
     1-based line numbers; ``ValueError(reason)`` if the file is unreadable or malformed."""
     try:
-        st = p.stat()
-        size = st.st_size if stat.S_ISREG(st.st_mode) else -1
-        data = p.read_bytes() if 0 <= size <= MAX_CSV_BYTES else b""
+        found = read_named(p, MAX_CSV_BYTES)
     except (OSError, ValueError) as e:  # ValueError: an embedded NUL in the name
         raise ValueError(f"({p}) cannot be read: {getattr(e, 'strerror', None) or e}") from None
-    if size < 0:
+    if found.kind != "file":
         raise ValueError(f"({p}) is not a regular file")
-    if size > MAX_CSV_BYTES:
-        raise ValueError(f"is {size} bytes; expected at most {MAX_CSV_BYTES}")
+    if found.size > MAX_CSV_BYTES:
+        raise ValueError(f"is {found.size} bytes; expected at most {MAX_CSV_BYTES}")
+    data = found.data
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:

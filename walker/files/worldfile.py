@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import stat
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +41,7 @@ from walker.defaults import (
     USER_PARAMS,
 )
 from walker.errors import WorldError, suggest
+from walker.files.reading import read_named
 from walker.files.worldcheck import MAX_CSV_BYTES as MAX_CSV_BYTES  # re-exported: tests import it here
 from walker.files.worldcheck import (
     MAX_TRAJECTORY_FRAMES,
@@ -226,17 +226,16 @@ class WorldReader(GeometryReader):
         if len(chain) > MAX_INCLUDE_DEPTH:
             self.fail(inode, ikey, f"includes are nested more than {MAX_INCLUDE_DEPTH} files deep")
         try:
-            st = p.stat()
-            kind = stat.S_ISREG(st.st_mode)
-            data = p.read_bytes() if kind and st.st_size <= MAX_FILE_BYTES else b""
+            found = read_named(p, MAX_FILE_BYTES)
         except (OSError, ValueError) as e:
             reason = getattr(e, "strerror", None) or str(e)
             self.fail(inode, ikey, f"cannot read environment file {show(rel)} ({p}): {reason}")
-        if not kind:
+        if found.kind != "file":
             self.fail(inode, ikey, f"environment file {show(rel)} ({p}) is not a regular file")
-        if st.st_size > MAX_FILE_BYTES:
-            self.fail(inode, ikey, f"environment file {show(rel)} is {st.st_size} bytes; "
+        if found.size > MAX_FILE_BYTES:
+            self.fail(inode, ikey, f"environment file {show(rel)} is {found.size} bytes; "
                       f"expected at most {MAX_FILE_BYTES}")
+        data = found.data
         self.includes.append(p)
         self.files_read.append(p)  # a remote worker needs it too (walker.files.bundle)
         via = "" if src.startswith(_CHECK) else f"{src}:{inode.line} {written}"
@@ -516,8 +515,13 @@ class WorldReader(GeometryReader):
             params["file"] = str(resolved)
             file_pts = (fnode, pts, rows)
         start, per_path = self.path_start(m["start"][1]) if "start" in m else ((), False)
+        recorded = None
+        if file_pts is not None and file_pts[0] == "replay":
+            recorded = frozen_array(np.column_stack([file_pts[2], file_pts[3]]), shape_tail=(3,))
+        elif file_pts is not None:
+            recorded = frozen_array(file_pts[1])
         return (PathSpec(model=model, params=MappingProxyType(params), start=start,
-                         per_path=per_path), file_pts)
+                         per_path=per_path, recorded=recorded), file_pts)
 
     def path_start(self, node: Node) -> tuple[tuple[StartPose, ...], bool]:
         """``path.start``: a mapping ``{physical: [x, y, heading_deg], virtual: [...]}`` for
@@ -918,26 +922,30 @@ def world_files(path: str | os.PathLike) -> list[Path]:
     """The world file at ``path`` and every file it names (CSVs, included files), in reading
     order, after loading and validating the world: what a remote worker needs
     (:mod:`walker.files.bundle`)."""
-    _, reader = _read_world_file(path)
+    reader = world_reader(path)
     return [Path(os.path.abspath(path)), *dict.fromkeys(reader.files_read)]
+
+
+def world_reader(path: str | os.PathLike) -> WorldReader:
+    """The reader after loading the world file at ``path``: the files it read
+    (``files_read``, ``includes``)."""
+    return _read_world_file(path)[1]
 
 
 def _read_world_file(source: str | os.PathLike) -> tuple[World, WorldReader]:
     p = Path(source)
     src = str(source)
     try:
-        st = p.stat()
-        kind = "file" if stat.S_ISREG(st.st_mode) else "dir" if stat.S_ISDIR(st.st_mode) else ""
-        data = p.read_bytes() if kind == "file" and st.st_size <= MAX_FILE_BYTES else b""
+        found = read_named(Path(os.path.abspath(p)), MAX_FILE_BYTES)
     except (OSError, ValueError) as e:  # ValueError: an embedded NUL in the name
         reason = getattr(e, "strerror", None) or str(e)
         raise WorldError(f"cannot read the world file: {reason}", path=src) from None
-    if kind != "file":
-        what = "is a directory" if kind == "dir" else "is not a regular file"
+    if found.kind != "file":
+        what = "is a directory" if found.kind == "dir" else "is not a regular file"
         raise WorldError(f"{what}; expected a world file (.yaml)", path=src)
-    if st.st_size > MAX_FILE_BYTES:
-        raise too_big(st.st_size, src)
-    return _loads(decode(data, src), src, p.parent)
+    if found.size > MAX_FILE_BYTES:
+        raise too_big(found.size, src)
+    return _loads(decode(found.data, src), src, p.parent)
 
 
 def bundled_worlds() -> dict[str, Path]:

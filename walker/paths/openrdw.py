@@ -22,8 +22,8 @@ resampled at the user's timestep (docs/model.md#replay).
 
 from __future__ import annotations
 
-import functools
 import math
+from collections import OrderedDict
 from collections.abc import Callable
 
 import numpy as np
@@ -31,7 +31,6 @@ from numba import njit
 
 from walker.defaults import MAX_PLACEMENT_TRIES
 from walker.errors import SamplingError
-from walker.files.worldcheck import read_xyt_csv
 from walker.paths.base import (
     TrialPath,
     TrialStreams,
@@ -325,18 +324,30 @@ def replay_entries(xy: np.ndarray, t: np.ndarray, *, timestep_s: float,
     return entries
 
 
-@functools.lru_cache(maxsize=8)
-def _replay_cached(file: str, timestep_s: float, pause_speed_mps: float):
-    xy, t = read_xyt_csv(file)
-    e = replay_entries(xy, t, timestep_s=timestep_s, pause_speed_mps=pause_speed_mps)
-    e.setflags(write=False)
-    return xy[0].copy(), e
+_REPLAYS: OrderedDict[tuple[int, float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = \
+    OrderedDict()
+
+
+def _replay_cached(recorded: np.ndarray, timestep_s: float, pause_speed_mps: float):
+    """The first position and the entries of a recorded walk (x,y,t rows), resampled once per
+    loaded walk: the cache holds the rows it was made from, so a key is never another's."""
+    key = (id(recorded), timestep_s, pause_speed_mps)
+    hit = _REPLAYS.get(key)
+    if hit is None or hit[0] is not recorded:
+        e = replay_entries(recorded[:, :2], recorded[:, 2], timestep_s=timestep_s,
+                           pause_speed_mps=pause_speed_mps)
+        e.setflags(write=False)
+        hit = _REPLAYS[key] = (recorded, recorded[0, :2].copy(), e)
+        while len(_REPLAYS) > 8:
+            _REPLAYS.popitem(last=False)
+    _REPLAYS.move_to_end(key)
+    return hit[1], hit[2]
 
 
 def _replay(world: World, streams: TrialStreams, path_index: int) -> TrialPath:
     """A recorded walk (x,y,t) at its recorded speed and pauses, resampled per frame"""
     p, user = world.path.params, world.user
-    origin, rec = _replay_cached(str(p["file"]), user.timestep_s, float(p["pause_speed_mps"]))
+    origin, rec = _replay_cached(world.path.recorded, user.timestep_s, float(p["pause_speed_mps"]))
     h0 = float(rec[0, 2])
     phys, virt = sample_start_poses(world, streams, path_index)
     if p["placement"] == "recorded":

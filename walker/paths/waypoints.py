@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from walker.files.worldcheck import read_xy_csv
 from walker.paths.authors import expand_waypoints
 from walker.paths.base import TrialStreams, sample_waypoint
 from walker.types import Pose
@@ -40,6 +39,6 @@ def waypoint_path(world: World, streams: TrialStreams, virtual_start: Pose) -> n
 def file_path(world: World, streams: TrialStreams, virtual_start: Pose) -> np.ndarray:
     """Waypoints read from a CSV file (x,y rows), expanded turn-then-walk (docs/model.md#file-paths).
 
-    The loader resolved and checked the file (``path.file`` is absolute).
+    The loader read and checked the file; its rows are ``world.path.recorded``.
     """
-    return _expand(world, virtual_start, read_xy_csv(str(world.path.params["file"])))
+    return _expand(world, virtual_start, world.path.recorded)

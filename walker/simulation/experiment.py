@@ -16,12 +16,12 @@ from __future__ import annotations
 import csv
 import ctypes
 import dataclasses
-import hashlib
 import json
 import os
 import signal
 import sys
 import traceback
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -33,7 +33,7 @@ import numpy as np
 
 from walker.errors import ConfigError, SamplingError, WalkerError
 from walker.files.atomic import atomic_write
-from walker.files.bundle import WorldBundle, bundle_world, materialise
+from walker.files.bundle import WorldBundle, bundle_world, load_bundle
 from walker.params import Scalar
 from walker.simulation.sim import RESULT_FIELDS, BatchSimulation, SimOptions, TrialResult
 
@@ -113,19 +113,23 @@ class Study:
         return [tuple(zip(keys, combo, strict=True))
                 for combo in itertools.product(*(v for _, v in self.sweep))]
 
-    def manifest(self) -> dict:
+    def manifest(self, bundles: Mapping[str, WorldBundle] | None = None) -> dict:
         """Identity of the study, stored in the output folder to refuse mixing studies.
 
-        A forced path stream or arithmetic (``SimOptions.rng`` / ``arithmetic``) is recorded
-        when given, so that folders of studies without them keep their manifest.
+        ``bundles`` are the worlds as read for the run (:func:`bundle_world` of each file by
+        default): the hashes are those of the bytes the trials load. A forced path stream or
+        arithmetic (``SimOptions.rng`` / ``arithmetic``) is recorded when given, so that folders
+        of studies without them keep their manifest.
         """
         from walker import __version__
+
+        bundles = bundles or _bundles(self)
 
         m = {
             # the version that wrote the folder: another version's trials are not mixed in
             "walker": __version__,
             # by name and content, not by absolute path: a moved output folder still resumes
-            "worlds": [_world_identity(w) for w in self.worlds],
+            "worlds": [_world_identity(bundles[w]) for w in self.worlds],
             "controllers": [c.label for c in self.controllers],
             "seed": self.seed,
             "antiparallel_fix": self.options.antiparallel_fix,
@@ -140,25 +144,24 @@ class Study:
         return m
 
 
-def _sha256(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+def _bundles(study: Study) -> dict[str, WorldBundle]:
+    """Each world of ``study`` read once: what its manifest hashes and its tasks load."""
+    return {wf: bundle_world(wf) for wf in dict.fromkeys(study.worlds)}
 
 
-def _world_identity(path: str) -> dict:
+def _world_identity(bundle: WorldBundle) -> dict:
     """A world file by name and content, with the environment files it includes and every other
     file it names (trajectory, waypoint and replay CSVs): a changed file changes the study, so a
     folder of its trials is not resumed with the new one (docs/studies.md#running-resuming-extending)."""
-    from walker.files.worldfile import included_files, world_files
-
-    out: dict = {"file": Path(path).name, "sha256": _sha256(path)}
-    inc = [q for q in included_files(path) if q.is_file()]
+    (main, _, sha), *rest = bundle.files
+    out: dict = {"file": Path(main).name, "sha256": sha}
+    inc = [(p, h) for p, _, h in rest if p in bundle.includes]
     if inc:
-        out["includes"] = [{"file": q.name, "sha256": _sha256(str(q))} for q in inc]
-    here = Path(os.path.abspath(path)).parent
-    reads = [q for q in world_files(path)[1:] if q not in inc]
+        out["includes"] = [{"file": Path(p).name, "sha256": h} for p, h in inc]
+    here = Path(main).parent
+    reads = [(p, h) for p, _, h in rest if p not in bundle.includes]
     if reads:  # relative to the world file, so that a moved folder of both still resumes
-        out["reads"] = [{"file": os.path.relpath(q, here), "sha256": _sha256(str(q))}
-                        for q in reads]
+        out["reads"] = [{"file": os.path.relpath(p, here), "sha256": h} for p, h in reads]
     return out
 
 
@@ -178,25 +181,27 @@ class _Task:
     variant: tuple[tuple[str, object], ...] = ()
 
 
-# per-process caches: workers unpack and load each world once
-_WORLDS: dict[object, object] = {}
+# per-process cache: a worker loads each world (and variant) once; a long-lived Dask worker
+# keeps only the most recent ones
+_WORLDS: OrderedDict[tuple[str, tuple], object] = OrderedDict()
+_WORLDS_KEPT = 32
 
 
-def _load(source: str | WorldBundle, variant: tuple[tuple[str, object], ...] = ()):
-    """The world of a file path (the submitting process) or of a bundle (a worker, which may
-    share no disk with it: docs/model.md#clusters), with ``variant`` applied."""
+def _load(bundle: WorldBundle, variant: tuple[tuple[str, object], ...] = ()):
+    """The world of ``bundle`` with ``variant`` applied, from the bundle's bytes alone (the
+    submitting process and every worker load the same: docs/model.md#clusters)."""
     from walker.files.variants import apply_variant
-    from walker.files.worldfile import load_world
 
-    key = source.digest if isinstance(source, WorldBundle) else source
+    key = (bundle.digest, variant)
     if key not in _WORLDS:
-        path = materialise(source) if isinstance(source, WorldBundle) else source
-        _WORLDS[key] = load_world(path)
-    if not variant:
-        return _WORLDS[key]
-    if (key, variant) not in _WORLDS:
-        _WORLDS[key, variant] = apply_variant(_WORLDS[key], variant)
-    return _WORLDS[key, variant]
+        base = _WORLDS.get((bundle.digest, ()))
+        if base is None:
+            base = load_bundle(bundle)
+        _WORLDS[key] = apply_variant(base, variant) if variant else base
+        while len(_WORLDS) > _WORLDS_KEPT:
+            _WORLDS.popitem(last=False)
+    _WORLDS.move_to_end(key)
+    return _WORLDS[key]
 
 
 def _run_task(task: _Task) -> list[TrialResult]:
@@ -351,8 +356,8 @@ def read_trials(path: str | Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-def _check_manifest(out: Path, study: Study) -> None:
-    manifest = study.manifest()
+def _check_manifest(out: Path, study: Study, bundles: Mapping[str, WorldBundle]) -> None:
+    manifest = study.manifest(bundles)
     path = out / MANIFEST_FILE
     trials = out / TRIALS_FILE
     if path.exists() and path.stat().st_size == 0 and not _has_rows(trials):
@@ -380,12 +385,12 @@ def _check_manifest(out: Path, study: Study) -> None:
         atomic_write(path, lambda tmp: tmp.write_text(text), fsync=True)
 
 
-def _check_world_labels(study: Study) -> None:
+def _check_world_labels(study: Study, bundles: Mapping[str, WorldBundle]) -> None:
     """Refuse two worlds whose trials would share a ``world`` label: ``trials.csv`` tells worlds
     apart by it, so the second's rows would replace the first's."""
     seen: dict[str, str] = {}
     for wf in study.worlds:
-        label = _load(wf).label
+        label = _load(bundles[wf]).label
         if label in seen:
             same = Path(seen[label]).resolve() == Path(wf).resolve()
             why = ("is listed twice" if same else
@@ -441,19 +446,19 @@ def _key(row: Mapping[str, str]) -> tuple[str, str, int, int, int]:
     return (row["world"], row["controller"], int(row["users"]), int(row["path"]), int(row["user"]))
 
 
-def _tasks(study: Study, done, slots: int) -> list[_Task]:
+def _tasks(study: Study, done, slots: int, bundles: Mapping[str, WorldBundle]) -> list[_Task]:
     """The study's unfinished trials as tasks of at most ``slots`` paths; the controllers that
     still need the same paths share a task (each path is generated once)."""
     from walker.files.variants import variant_label
 
     tasks = []
     for wf in study.worlds:
-        world = _load(wf)
+        bundle = bundles[wf]  # what a worker loads: it may share no disk with us
+        world = _load(bundle)
         try:  # a list of fixed start poses must cover every path, before any trial runs
             world.path.start_of(study.paths - 1)
         except ConfigError as e:
             raise ConfigError(f"{wf}: {e}") from None
-        bundle = bundle_world(wf)  # what a worker loads: it may share no disk with us
         for variant in study.variants():
             label = variant_label(world.label, variant)
             for n in study.users or (world.user.count,):
@@ -547,7 +552,7 @@ def _isolated(task: _Task) -> list[TrialResult]:
         try:
             return ex.submit(_run_task, task).result()
         except BrokenProcessPool:
-            label = _load(task.world_file, task.variant).label
+            label = _load(task.bundle, task.variant).label
             reason = ("error: the worker process died while running this task (killed, out of "
                       "memory, or a crash in compiled code)")
             return [r for spec in task.controllers for r in _failed(label, task, spec, reason)]
@@ -619,12 +624,13 @@ def run_study(
 
 def _run_locked(study: Study, out: Path, *, workers, scheduler, slots, progress,
                 on_results) -> list[dict[str, str]]:
-    _check_world_labels(study)
-    _check_manifest(out, study)
+    bundles = _bundles(study)  # every file read once, here: hashed, checked and run alike
+    _check_world_labels(study, bundles)
+    _check_manifest(out, study, bundles)
     results = _ResultsFile(out / TRIALS_FILE)
     try:
         workers = workers or os.cpu_count() or 1
-        tasks = _tasks(study, results.done, slots)
+        tasks = _tasks(study, results.done, slots, bundles)
         if len(tasks) < 2 * workers or scheduler:  # too few to keep every worker busy: split
             tasks = [dataclasses.replace(t, controllers=(c,)) for t in tasks
                      for c in t.controllers]
