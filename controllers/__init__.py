@@ -21,7 +21,7 @@ from walker.controllers.s2c import S2C
 from walker.controllers.s2o import S2O
 from walker.controllers.vispoly import VisPoly
 from walker.errors import ConfigError
-from walker.registry import Registry
+from walker.registry import Registry, object_kind
 
 __all__ = ["CONTROLLERS", "Controller", "BaseController", "make_controller",
            "register_controller"]
@@ -30,7 +30,7 @@ __all__ = ["CONTROLLERS", "Controller", "BaseController", "make_controller",
 def _check_controller(obj: Any, what: str) -> None:
     if not (isinstance(obj, type) and all(hasattr(obj, a) for a in ("decide", "bind",
                                                                     "start_trial", "PARAMS"))):
-        raise ConfigError(f"{what}: {obj!r} is not a controller class (expected a "
+        raise ConfigError(f"{what}: {object_kind(obj)} is not a controller class (expected a "
                           "walker.controllers.BaseController subclass, or a class with decide, "
                           "bind, start_trial and PARAMS)")
 

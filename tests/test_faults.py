@@ -438,3 +438,78 @@ def test_a_run_writes_nothing_to_the_temporary_folder(tmp_path, monkeypatch):
         ro.chmod(0o700)
     assert [r["status"] for r in rows] == ["ok", "ok"]
     assert not list(ro.iterdir())
+
+
+# --- 6. code a file names ------------------------------------------------------------------------
+_PAYLOAD = """\
+import pathlib
+pathlib.Path(__file__).with_name("RAN").write_text("ran")
+from walker.controllers import BaseController
+
+
+class X(BaseController):
+    name = "x"
+    default_reset = "r2fd"
+    PARAMS = {}
+
+    def decide(self, obs):
+        g = self.gains
+        g.reset_identity()
+        return g
+"""
+_ROOM = ("schema: 1\nphysical: {boundary: [[0, 0], [5, 0], [5, 5], [0, 5]]}\n"
+         "virtual: {boundary: [[0, 0], [9, 0], [9, 9], [0, 9]]}\n")
+
+
+def _payload(tmp_path: Path) -> dict:
+    (tmp_path / "wpayload.py").write_text(_PAYLOAD)
+    (tmp_path / "w.yaml").write_text(_ROOM + 'controllers: {"wpayload:X": {}}\n'
+                                     'resets: {"wpayload:X": {a: 1}}\n')
+    (tmp_path / "r.yaml").write_text(_ROOM + 'controllers: {s2c: {reset: "wpayload:X"}}\n')
+    (tmp_path / "s.yaml").write_text('schema: 1\nworlds: [r.yaml]\npaths: 1\n'
+                                     'controllers: [{name: "wpayload:X"}, {name: s2c, reset: "this:s"}]\n')
+    return {**os.environ, "PYTHONPATH": str(tmp_path)}
+
+
+def test_validate_imports_nothing_a_file_names(tmp_path):
+    env = _payload(tmp_path)
+    for name, names in (("w.yaml", "wpayload:X"), ("r.yaml", "wpayload:X"),
+                        ("s.yaml", "wpayload:X, this:s")):
+        proc = subprocess.run([sys.executable, "-m", "walker.cli", "validate", name],
+                              cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.strip() == f"OK {name} (names code, not imported so not checked: {names})"
+        assert "Zen" not in proc.stdout + proc.stderr and "Beautiful" not in proc.stdout
+        assert not (tmp_path / "RAN").exists(), name
+    walker.load_world(tmp_path / "w.yaml")  # nor does loading a world
+    assert not (tmp_path / "RAN").exists()
+
+
+def test_a_run_imports_only_what_it_uses_and_says_so_first(tmp_path):
+    env = _payload(tmp_path)
+    run = [sys.executable, "-m", "walker.cli", "run", "r.yaml", "--paths", "1"]
+    proc = subprocess.run([*run, "--controller", "none", "--out", "o1"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and "note" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "RAN").exists()  # s2c's setting names the code; the run is 'none'
+    proc = subprocess.run([*run, "--controller", "s2c", "--out", "o2"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300)
+    lines = proc.stderr.strip().splitlines()
+    assert lines[0].startswith("walker: note: importing module 'wpayload' for reset policy "
+                               "'wpayload:X': its code runs now"), proc.stderr
+    assert (tmp_path / "RAN").exists()
+    assert proc.returncode == 2 and lines[-1].endswith(
+        "class wpayload.X is not a reset policy class (expected a walker.resets.ResetPolicy "
+        "subclass)"), proc.stderr
+
+
+def test_import_paths_can_be_refused_outright(tmp_path):
+    env = {**_payload(tmp_path), "WALKER_IMPORT_PATHS": "refuse"}
+    for cmd in (["validate", "s.yaml"], ["experiment", "s.yaml", "--out", "o"],
+                ["run", "w.yaml", "--controller", "wpayload:X", "--paths", "1", "--out", "o2"]):
+        proc = subprocess.run([sys.executable, "-m", "walker.cli", *cmd], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2, (cmd, proc.stderr)
+        [line] = proc.stderr.strip().splitlines()
+        assert "import paths are refused (WALKER_IMPORT_PATHS=refuse)" in line, line
+    assert not (tmp_path / "RAN").exists()

@@ -15,14 +15,21 @@ of those on a cluster).
 from __future__ import annotations
 
 import importlib
+import logging
+import os
+import re
+import sys
 from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
 from walker.errors import ConfigError, suggest
 
-__all__ = ["Registry", "Entry", "import_object"]
+__all__ = ["Registry", "Entry", "import_object", "is_import_path", "no_imports", "on_import",
+           "ImportPathNotChecked", "IMPORT_PATHS_ENV", "object_kind"]
 
 T = TypeVar("T")
 
@@ -38,11 +45,68 @@ class Entry:
     """``module:qualname`` of the class."""
 
 
+IMPORT_PATHS_ENV = "WALKER_IMPORT_PATHS"
+"""Environment variable: ``refuse`` refuses every ``module:Class`` name (from files, options and
+the API) instead of importing it (docs/plugins.md#trust)."""
+
+_IMPORT_PATH = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*\Z")
+_UNCHECKED: ContextVar[list[str] | None] = ContextVar("walker_unchecked", default=None)
+_NOTICE: list[Callable[[str], None]] = []
+
+
+class ImportPathNotChecked(ConfigError):
+    """A ``module:Class`` name met inside :func:`no_imports`: valid as a name, not imported."""
+
+
+def is_import_path(name: object) -> bool:
+    """Is ``name`` an import path ``package.module:Class`` (dotted identifiers either side)?"""
+    return isinstance(name, str) and _IMPORT_PATH.match(name) is not None
+
+
+@contextmanager
+def no_imports() -> Iterator[list[str]]:
+    """In the block nothing is imported for a ``module:Class`` name: looking one up raises
+    :class:`ImportPathNotChecked`, and the names met are collected in the list yielded
+    (``walker validate`` checks files without running their code)."""
+    met = _UNCHECKED.get()
+    if met is None:
+        met = []
+    token = _UNCHECKED.set(met)  # an inner block adds to the outer one's list
+    try:
+        yield met
+    finally:
+        _UNCHECKED.reset(token)
+
+
+def on_import(notice: Callable[[str], None]) -> None:
+    """Call ``notice(message)`` before a ``module:Class`` name imports a module not imported yet
+    (the command line prints it; without one the message is logged at INFO)."""
+    _NOTICE[:] = [notice]
+
+
 def import_object(path: str, what: str) -> Any:
-    """The object named by ``"package.module:Attr.Sub"`` (a ConfigError naming the path if not)."""
-    module, sep, attr = path.partition(":")
-    if not sep or not module or not attr:
+    """The object named by ``"package.module:Attr.Sub"`` (a ConfigError naming the path if not).
+
+    Importing runs the module's code: it is refused when :data:`IMPORT_PATHS_ENV` is ``refuse``,
+    never done inside :func:`no_imports`, and announced first (:func:`on_import`).
+    """
+    if not is_import_path(path):
         raise ConfigError(f"{what} {path!r}: expected an import path 'package.module:Class'")
+    module, _, attr = path.partition(":")
+    if os.environ.get(IMPORT_PATHS_ENV, "").strip().lower() == "refuse":
+        raise ConfigError(f"{what} {path!r}: import paths are refused ({IMPORT_PATHS_ENV}=refuse); "
+                          "use a bundled or installed (entry point) name")
+    met = _UNCHECKED.get()
+    if met is not None:
+        met.append(path)
+        raise ImportPathNotChecked(f"{what} {path!r} names code; it was not imported")
+    if module not in sys.modules:
+        message = (f"importing module {module!r} for {what} {path!r}: its code runs now, as code "
+                   f"you trust ({IMPORT_PATHS_ENV}=refuse refuses import paths)")
+        if _NOTICE:
+            _NOTICE[0](message)
+        else:
+            logging.getLogger("walker").info(message)
     try:
         obj = importlib.import_module(module)
     except Exception as e:  # noqa: BLE001 - any failure of the plugin's import is the user's to fix
@@ -54,6 +118,14 @@ def import_object(path: str, what: str) -> Any:
         except AttributeError:
             raise ConfigError(f"{what} {path!r}: module {module!r} has no {attr!r}") from None
     return obj
+
+
+def object_kind(obj: object) -> str:
+    """What ``obj`` is, in a message: a class by its name, anything else by its type (its repr
+    may be long, or the content of a file)."""
+    if isinstance(obj, type):
+        return f"class {obj.__module__}.{obj.__qualname__}"
+    return f"a {type(obj).__name__}"
 
 
 def _target(cls: type) -> str:
@@ -164,14 +236,9 @@ class Registry(Mapping[str, T], Generic[T]):
         if name in self._classes:
             return True
         self._scan()
-        return name in self._entries or (":" in name and self._importable(name))
-
-    def _importable(self, name: str) -> bool:
-        try:
-            self.resolve(name)
-        except ConfigError:
-            return False
-        return True
+        # a well-formed import path is a name; asking does not import it (that runs its code):
+        # what it names is checked where it is built, with the reason if it is not a class
+        return name in self._entries or is_import_path(name)
 
     def __iter__(self) -> Iterator[str]:
         self._scan()

@@ -390,15 +390,20 @@ def _validate_one(path: Path) -> None:
 
 
 def _cmd_validate(args) -> int:
+    from walker.registry import no_imports
+
     status = EXIT_OK
     for path in _validation_targets(args.worlds):
         try:
-            _validate_one(path)
+            with no_imports() as code:  # validation runs no code a file names
+                _validate_one(path)
         except WalkerError as e:
             print(f"walker: error: {e}", file=sys.stderr)
             status = EXIT_USAGE
         else:
-            print(f"OK {path}")
+            names = ", ".join(dict.fromkeys(code))
+            print(f"OK {path}" + (f" (names code, not imported so not checked: {names})"
+                                  if names else ""))
     return status
 
 
@@ -484,6 +489,9 @@ def _commands() -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from walker.registry import on_import
+
+    on_import(lambda message: print(f"walker: note: {message}", file=sys.stderr, flush=True))
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as e:  # argparse has printed its one line (or --help / --version)

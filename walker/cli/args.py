@@ -264,17 +264,27 @@ def check_world_settings(world) -> None:
     """Controller settings in a world file must name real controllers and parameters."""
     from walker.controllers import CONTROLLERS, make_controller
     from walker.errors import WorldError, suggest
+    from walker.registry import ImportPathNotChecked, no_imports
     from walker.resets import make_reset_policy
 
     for name, setting in world.controllers.items():
         where = setting.origin.get("", str(world.source))
-        if name not in CONTROLLERS:
+        with no_imports():  # a module:Class named here is imported only by a run that uses it
+            known = name in CONTROLLERS
+        if not known:
             raise WorldError(f"unknown controller {name!r}{suggest(name, CONTROLLERS)}",
                              path=where)  # where = "FILE:LINE key.path"
         try:
-            make_controller(name, **dict(setting.params))
-            if setting.reset:
-                make_reset_policy(setting.reset)
+            with no_imports():
+                try:
+                    make_controller(name, **dict(setting.params))
+                except ImportPathNotChecked:
+                    pass
+                if setting.reset:
+                    try:
+                        make_reset_policy(setting.reset)
+                    except ImportPathNotChecked:
+                        pass
         except ConfigError as e:
             msg = str(e)
             bad = (next((k for k in setting.params if repr(k) in msg), None)

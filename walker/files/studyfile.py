@@ -75,6 +75,7 @@ class StudyFile:
 def _controller(r: Reader, node: Node, key: str) -> ControllerSpec:
     from walker.controllers import CONTROLLERS, make_controller
     from walker.errors import ConfigError
+    from walker.registry import ImportPathNotChecked
     from walker.resets import RESET_POLICIES, make_reset_policy
 
     reset_params: dict = {}
@@ -112,11 +113,16 @@ def _controller(r: Reader, node: Node, key: str) -> ControllerSpec:
         r.fail(name_node, key, f"unknown controller {name!r}{suggest(name, CONTROLLERS)}")
     try:
         ctrl = make_controller(name, **params)
+    except ImportPathNotChecked:  # walker validate: a module:Class is not imported
+        ctrl = None
     except ConfigError as e:
         bad = next((k for k in pnodes if repr(k) in str(e)), None)
         r.fail(pnodes.get(bad, node), f"{key}.params.{bad}" if bad else key, str(e))
     try:
-        make_reset_policy(reset or ctrl.default_reset, **reset_params)
+        if reset or ctrl is not None:
+            make_reset_policy(reset or ctrl.default_reset, **reset_params)
+    except ImportPathNotChecked:
+        pass
     except ConfigError as e:
         bad = next((k for k in rnodes if repr(k) in str(e)), None)
         r.fail(rnodes.get(bad, node), f"{key}.reset_params.{bad}" if bad else key, str(e))

@@ -429,16 +429,26 @@ class WorldReader(GeometryReader):
 
     def resets(self, node: Node):
         """``resets:``: parameter overrides per reset policy, checked against its table."""
+        from walker.registry import is_import_path, no_imports
         from walker.resets import RESET_POLICIES  # the policies import the engine, not this file
 
         out: dict[str, ResetSetting] = {}
-        for name, (knode, vnode) in self.mapping(node, "resets", RESET_POLICIES).items():
+        with no_imports():  # loading a world runs no code it names (docs/plugins.md#trust)
+            named = self.mapping(node, "resets", RESET_POLICIES)
+        for name, (knode, vnode) in named.items():
             rk = f"resets.{name}"
-            table = RESET_POLICIES[name].PARAMS
+            # a module:Class policy's parameters are checked when a run builds it
+            table = None if is_import_path(name) else RESET_POLICIES[name].PARAMS
             origin = {"": self.origin(knode, rk)}
             params: dict[str, Scalar] = {}
             for p, (_, pnode) in self.mapping(vnode, rk, table).items():
-                params[p] = self.param(table[p], pnode, f"{rk}.{p}")
+                if table is None:
+                    if pnode.kind != "scalar":
+                        self.fail(pnode, f"{rk}.{p}", "expected a scalar (a number, true/false "
+                                  f"or a string), got {describe(pnode)}")
+                    params[p] = self.scalar(pnode, f"{rk}.{p}")
+                else:
+                    params[p] = self.param(table[p], pnode, f"{rk}.{p}")
                 origin[p] = self.origin(pnode, f"{rk}.{p}")
             out[name] = ResetSetting(name=name, params=MappingProxyType(params),
                                      origin=MappingProxyType(origin))

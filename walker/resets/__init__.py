@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from walker.errors import ConfigError
-from walker.registry import Registry
+from walker.registry import Registry, object_kind
 from walker.resets.apf import APFReset
 from walker.resets.base import ResetPolicy
 from walker.resets.freeze import FreezeTurn
@@ -24,7 +24,7 @@ __all__ = ["RESET_POLICIES", "ResetPolicy", "make_reset_policy", "register_reset
 
 def _check_policy(obj: Any, what: str) -> None:
     if not (isinstance(obj, type) and issubclass(obj, ResetPolicy)):
-        raise ConfigError(f"{what}: {obj!r} is not a reset policy class (expected a "
+        raise ConfigError(f"{what}: {object_kind(obj)} is not a reset policy class (expected a "
                           "walker.resets.ResetPolicy subclass)")
 
 
