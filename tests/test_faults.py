@@ -513,3 +513,64 @@ def test_import_paths_can_be_refused_outright(tmp_path):
         [line] = proc.stderr.strip().splitlines()
         assert "import paths are refused (WALKER_IMPORT_PATHS=refuse)" in line, line
     assert not (tmp_path / "RAN").exists()
+
+
+# --- 7. nothing quoted from a file that is not what it was named as ------------------------------
+_SECRET = "S3CRETHASH"
+_SECRET_FILES = {
+    "shadow": f"root:$6$rounds=5000$salt${_SECRET}:19000:0:99999:7:::\ndaemon:*:19000::::::\n",
+    "passwd": f"root:x:0:0:{_SECRET}:/root:/bin/bash\nbin:x:1:1::/bin:/sbin/nologin\n",
+    "status": f"Name:\tpython3\nUmask:\t0022\nState:\tS ({_SECRET})\n",
+    "env": f"API_KEY={_SECRET}\nOTHER=1\n",
+    "json": f'{{"password": "{_SECRET}", "user": "root"}}\n',
+    "csv": f"user,password\nroot,{_SECRET}\n",
+    "key": f"-----BEGIN OPENSSH PRIVATE KEY-----\n{_SECRET}AAAA\n-----END OPENSSH PRIVATE KEY-----\n",
+}
+
+
+def _routes(tmp_path: Path, secret: Path) -> dict[str, list[str]]:
+    box = "boundary: [[0, 0], [9, 0], [9, 9], [0, 9]]"
+    head = f"schema: 1\nphysical: {{{box}}}\nvirtual: {{{box}}}\n"
+    files = {
+        "include.yaml": f"schema: 1\nphysical: {{include: {secret}}}\nvirtual: {{{box}}}\n",
+        "file.yaml": head + f"path: {{model: file, file: {secret}}}\n",
+        "replay.yaml": head + f"path: {{model: replay, file: {secret}}}\n",
+        "trajectory.yaml": f"schema: 1\nphysical: {{{box}}}\nvirtual:\n  {box}\n"
+                           f"  moving_obstacles: [{{radius_m: 0.3, trajectory: {secret}}}]\n",
+        "study.yaml": f"schema: 1\nworlds: [{secret}]\ncontrollers: [s2c]\n",
+    }
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    return {"world": ["validate", str(secret)],
+            **{name: ["validate", str(tmp_path / name)] for name in files},
+            "experiment": ["experiment", str(tmp_path / "study.yaml"), "--out", str(tmp_path / "o")],
+            "pasumi": ["import", "pasumi", str(secret)],
+            "pasumi-obstacles": ["import", "pasumi", str(tmp_path / "ok.txt"), str(secret)],
+            "openrdw": ["import", "openrdw", str(secret)]}
+
+
+@pytest.mark.parametrize("kind", sorted(_SECRET_FILES))
+def test_no_line_of_a_file_named_by_mistake_is_shown(tmp_path, kind):
+    secret = tmp_path / f"secret-{kind}"
+    secret.write_text(_SECRET_FILES[kind])
+    (tmp_path / "ok.txt").write_text("0,0\n5,0\n5,5\n0,5\n")
+    for route, args in _routes(tmp_path, secret).items():
+        proc = _cli(*args)
+        assert proc.returncode == 2, (route, proc.stdout, proc.stderr)
+        assert _SECRET not in proc.stderr + proc.stdout, (route, proc.stderr)
+        assert len(proc.stderr.strip().splitlines()) == 1, (route, proc.stderr)
+
+
+def test_a_file_of_the_right_kind_still_shows_its_bad_line(tmp_path):
+    (tmp_path / "route.csv").write_text("x,y\n1,1\n2,2\nthree,3\n")
+    (tmp_path / "w.yaml").write_text(
+        "schema: 1\nphysical: {boundary: [[0, 0], [9, 0], [9, 9], [0, 9]]}\n"
+        "virtual: {boundary: [[0, 0], [9, 0], [9, 9], [0, 9]]}\n"
+        "path: {model: file, file: route.csv}\n")
+    proc = _cli("validate", str(tmp_path / "w.yaml"))
+    assert "row 4: expected 'x,y' (two finite numbers within ±1e+06 m), got 'three,3'" in proc.stderr
+    (tmp_path / "v.yaml").write_text("scheme: 1\n")
+    proc = _cli("validate", str(tmp_path / "v.yaml"))
+    assert "unknown key 'scheme' (did you mean 'schema'?)" in proc.stderr
+    (tmp_path / "u.yaml").write_text("schema: 1\ncolour: blue\n")
+    assert "unknown key 'colour'" in _cli("validate", str(tmp_path / "u.yaml")).stderr

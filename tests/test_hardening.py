@@ -96,7 +96,7 @@ WORLD_CASES: dict[str, Case] = {
     "not-yaml-indent": Case("schema: 1\n  physical:\n boundary: x\n", ":2", "not valid YAML"),
     "top-list": Case("- schema\n- 1\n", ":1", "expected a mapping at the top level"),
     "top-scalar": Case("42\n", ":1", "expected a mapping at the top level (schema, physical, "
-                       "virtual, ...), got 42"),
+                       "virtual, ...), got a number: not a world file"),
     "binary-garbage": Case(bytes(range(256)) * 4, ":2", "not UTF-8 text: byte 0x80 at offset 128"),
     "control-characters": Case("schema: 1\n\x01\x02\n", ":2", "unacceptable character #x0001"),
     "lone-surrogate-escape": Case('schema: 1\nname: "\\ud800"\n', ":2", "not valid YAML"),

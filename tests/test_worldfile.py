@@ -279,7 +279,7 @@ CASES = [
     ("top-list", "- 1\n- 2\n", None, r"bad\.yaml:1: expected a mapping at the top level.*got a "
      r"list of 2 items"),
     ("top-scalar", "hello\n", None, r"bad\.yaml:1: expected a mapping at the top level.*got "
-     r"'hello'"),
+     r"a string of 5 characters: not a world file"),
     ("syntax", "schema: 1\nphysical:\n  boundary: [[0, 0], [1, 0]\nvirtual: {}\n", None,
      r"bad\.yaml:4: not valid YAML"),
     ("tab-indent", "schema: 1\nphysical:\n\tboundary: []\n", None, r"bad\.yaml:3: not valid YAML"),
@@ -537,7 +537,7 @@ CASES = [
      r".*got '5,5\.2,1'"),
     ("trajectory-fields-compensate", MO + "{radius_m: 0.5, motion: trajectory, trajectory: "
      "peds.csv}", {"peds.csv": "x,y\n5,5,5\n5\n"}, r"trajectory file 'peds\.csv' row 2: expected "
-     r"'x,y' \(two finite numbers.*got '5,5,5'"),
+     r"'x,y' \(two finite numbers.*the first data row is not.*not shown"),
     ("trajectory-two-headers", MO + "{radius_m: 0.5, motion: trajectory, trajectory: peds.csv}",
      {"peds.csv": "x,y\nx,y\n5,5\n"}, r"trajectory file 'peds\.csv' row 2: expected 'x,y'"),
     ("trajectory-nan", MO + "{radius_m: 0.5, motion: trajectory, trajectory: peds.csv}",

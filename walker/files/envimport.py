@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from walker.errors import WorldError
+from walker.files.reading import read_named
 from walker.files.worldcheck import COORDINATE_LIMIT_M, MAX_CSV_BYTES, GeometryReader
 from walker.files.yamlfile import tree_from_object
 
@@ -56,16 +57,17 @@ class Geometry:
 
 
 def _lines(path: str | os.PathLike) -> list[str]:
-    p = Path(path)
     try:
-        size = p.stat().st_size
-        if not p.is_file():
-            raise WorldError("is not a regular file", path=str(path))
-        if size > MAX_CSV_BYTES:
-            raise WorldError(f"is {size} bytes; expected at most {MAX_CSV_BYTES}", path=str(path))
-        data = p.read_bytes()
-    except OSError as e:
-        raise WorldError(f"cannot read the file: {e.strerror or e}", path=str(path)) from None
+        found = read_named(Path(os.path.abspath(path)), MAX_CSV_BYTES)
+    except (OSError, ValueError) as e:  # ValueError: a NUL in the name
+        raise WorldError(f"cannot read the file: {getattr(e, 'strerror', None) or e}",
+                         path=str(path)) from None
+    if found.kind != "file":
+        raise WorldError("is not a regular file", path=str(path))
+    if found.size > MAX_CSV_BYTES:
+        raise WorldError(f"is {found.size} bytes; expected at most {MAX_CSV_BYTES}",
+                         path=str(path))
+    data = found.data
     try:
         return data.decode("utf-8-sig").splitlines()
     except UnicodeDecodeError as e:
@@ -73,16 +75,21 @@ def _lines(path: str | os.PathLike) -> list[str]:
                          line=data.count(b"\n", 0, e.start) + 1) from None
 
 
-def _vertex(text: str, path: str, line: int) -> tuple[float, float]:
+def _vertex(text: str, path: str, line: int, quote: bool) -> tuple[float, float]:
+    """The vertex on a line; ``quote``: the line may be shown in the error (only once an earlier
+    line of the file was a vertex: nothing is quoted from a file that is not a vertex list)."""
     parts = text.split(",")
     try:
         x, y = (float(v) for v in parts) if len(parts) == 2 else (math.nan, math.nan)
     except ValueError:
         x = y = math.nan
     if not (abs(x) <= COORDINATE_LIMIT_M and abs(y) <= COORDINATE_LIMIT_M):  # NaN fails too
+        expected = f"a vertex 'x,y' (two finite numbers within ±{COORDINATE_LIMIT_M:g} m)"
+        if not quote:
+            raise WorldError(f"not a vertex file: its first line is not {expected}", path=path,
+                             line=line)
         shown = text if len(text) <= 60 else text[:57] + "..."
-        raise WorldError(f"expected a vertex 'x,y' (two finite numbers within "
-                         f"±{COORDINATE_LIMIT_M:g} m), got {shown!r}", path=path, line=line)
+        raise WorldError(f"expected {expected}, got {shown!r}", path=path, line=line)
     return x, y
 
 
@@ -104,13 +111,14 @@ def read_pasumi(boundary: str | os.PathLike, obstacles: str | os.PathLike | None
         if t.startswith("/"):
             raise WorldError("a boundary file has one polygon: a '/' line (the obstacle files' "
                              "terminator) is not expected here", path=bpath, line=n)
-        ring.append(_vertex(t, bpath, n))
+        ring.append(_vertex(t, bpath, n, quote=bool(ring)))
         rows.append(n)
     _need_ring(ring, rows, "the boundary", bpath, 1)
     sources = {"boundary": (bpath, rows)}
     obs: list[Ring] = []
     if obstacles is not None:
         opath = str(obstacles)
+        seen = False  # a vertex of this file was read
         cur: Ring = []
         cur_rows: list[int] = []
 
@@ -132,8 +140,9 @@ def read_pasumi(boundary: str | os.PathLike, obstacles: str | os.PathLike | None
                                      path=opath, line=n)
                 close(n)
                 continue
-            cur.append(_vertex(t, opath, n))
+            cur.append(_vertex(t, opath, n, quote=seen))
             cur_rows.append(n)
+            seen = True
         if cur:
             close(cur_rows[-1])
     geo = Geometry(ring, obs, sources=sources)
@@ -151,7 +160,7 @@ def read_openrdw(path: str | os.PathLike) -> Geometry:
             if blocks[-1][0]:
                 blocks.append(([], []))
             continue
-        blocks[-1][0].append(_vertex(t, src, n))
+        blocks[-1][0].append(_vertex(t, src, n, quote=bool(blocks[0][0])))
         blocks[-1][1].append(n)
     if not blocks[-1][0]:
         blocks.pop()

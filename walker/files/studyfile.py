@@ -178,10 +178,8 @@ def loads_study(text: str | bytes, *, source: str | os.PathLike | None = None,
     if root is None:
         r.fail(None, None, "the file is empty; expected a mapping with 'schema: 1', 'worlds' "
                "and 'controllers'")
-    if root.kind != "map":
-        r.fail(root, None, "expected a mapping at the top level (schema, worlds, controllers, "
-               "paths, seed)")
-    top = r.mapping(root, "", _TOP_KEYS, required=("schema", "worlds", "controllers"))
+    top = r.top_mapping(root, _TOP_KEYS, "a study file", "schema, worlds, controllers",
+                        required=("schema", "worlds", "controllers"))
     snode = top["schema"][1]
     v = r.scalar(snode, "schema") if snode.kind == "scalar" else None
     if v != SCHEMA_VERSION or isinstance(v, bool):

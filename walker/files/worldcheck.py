@@ -61,6 +61,16 @@ def _is_xy(row: str) -> bool:
         return False
 
 
+def _bad_row(row: int, text: str, good_before: int, expected: str) -> ValueError:
+    """The error for CSV row ``row``: the row is quoted only after ``good_before`` > 0 good rows,
+    from a file that is the expected CSV up to it. Nothing of any other file (a password file
+    named by mistake) is shown."""
+    if good_before:
+        return ValueError(f"row {row}: expected {expected}, got {text[:80]!r}")
+    return ValueError(f"row {row}: expected {expected}; the first data row is not, so the file "
+                      "is not such a CSV (the row is not shown)")
+
+
 def _csv_lines(p: Path) -> list[tuple[int, str]]:
     """The non-blank, non-``#`` lines of a CSV file (at most MAX_CSV_BYTES, UTF-8) with their
     1-based line numbers; ``ValueError(reason)`` if the file is unreadable or malformed."""
@@ -113,10 +123,10 @@ def _read_xy(p: Path) -> tuple[np.ndarray, list[int]]:
     if ok:
         ok = bool((np.abs(pts) <= COORDINATE_LIMIT_M).all())  # NaN compares false
     if not ok:
-        for row, t in lines:
+        for i, (row, t) in enumerate(lines):
             if not _is_xy(t):
-                raise ValueError(f"row {row}: expected 'x,y' (two finite numbers within "
-                                 f"±{COORDINATE_LIMIT_M:g} m), got {t[:80]!r}")
+                raise _bad_row(row, t, i, f"'x,y' (two finite numbers within "
+                               f"±{COORDINATE_LIMIT_M:g} m)")
         pts = np.array([[float(v) for v in t.split(",")] for _, t in lines])
     return pts, [row for row, _ in lines]
 
@@ -167,8 +177,8 @@ def _read_xyt(p: Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
     for row, t in lines:
         v = parse(t)
         if v is None:
-            raise ValueError(f"row {row}: expected 'x,y,t' (three finite numbers, positions "
-                             f"within ±{COORDINATE_LIMIT_M:g} m, time in s), got {t[:80]!r}")
+            raise _bad_row(row, t, len(rows), f"'x,y,t' (three finite numbers, positions "
+                           f"within ±{COORDINATE_LIMIT_M:g} m, time in s)")
         rows.append(v)
     if len(rows) < 2:
         raise ValueError(f"has {len(rows)} 'x,y,t' row{'' if len(rows) == 1 else 's'}; expected "

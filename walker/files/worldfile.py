@@ -274,10 +274,7 @@ class WorldReader(GeometryReader):
         if root is None:
             self.fail(None, None, "the file is empty; expected a mapping with 'schema: 1', "
                       "'physical' and 'virtual'")
-        if root.kind != "map":
-            self.fail(root, None, "expected a mapping at the top level (schema, physical, "
-                      f"virtual, ...), got {describe(root)}")
-        top = self.mapping(root, "", _TOP_KEYS)
+        top = self.top_mapping(root, _TOP_KEYS, "a world file", "schema, physical, virtual")
         if "schema" not in top:
             self.fail(root, None, f"missing required key 'schema' (expected 'schema: "
                       f"{SCHEMA_VERSION}')")
@@ -780,10 +777,7 @@ def read_environment_tree(data: bytes, src: str) -> Node:
     if root is None:
         r.fail(None, None, "the file is empty; expected an environment file ('schema: 1' and "
                "'environment')")
-    if root.kind != "map":
-        r.fail(root, None, "expected a mapping at the top level (schema, environment, ...), got "
-               f"{describe(root)}")
-    top = r.mapping(root, "", _ENV_FILE_KEYS)
+    top = r.top_mapping(root, _ENV_FILE_KEYS, "an environment file", "schema, environment")
     if "schema" not in top:
         r.fail(root, None, f"missing required key 'schema' (expected 'schema: {SCHEMA_VERSION}')")
     snode = top["schema"][1]

@@ -23,6 +23,7 @@ the events, so that:
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from collections.abc import Mapping
@@ -58,6 +59,7 @@ MAX_NODES = 500_000
 _MESSAGE_LIMIT = 600  # characters of an error's reason (user text in it is shortened first)
 _KEY_LIMIT = 200  # characters of an error's key path
 _VALUE_LIMIT = 60  # characters of a value or key quoted in a message
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,39}")
 
 # --- YAML events to a tree of nodes with line numbers ----------------------------------------
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -299,8 +301,9 @@ def _resolve(node: Node) -> Scalar | None:
     raise ValueError(f"a {_tag_name(tag)} value must be a number, got {show(t)}")
 
 
-def describe(node: Node) -> str:
-    """What arrived, for an error message: ``a mapping``, ``a list of 2 items``, ``null``, ``'x'``."""
+def describe(node: Node, *, quote: bool = True) -> str:
+    """What arrived, for an error message: ``a mapping``, ``a list of 2 items``, ``null``, ``'x'``
+    (without ``quote``, a scalar by its type: ``a string of 12 characters``, ``a number``)."""
     if node.kind == "map":
         return "a mapping"
     if node.kind == "seq":
@@ -309,7 +312,15 @@ def describe(node: Node) -> str:
         v = _resolve(node)
     except ValueError:
         v = node.text
-    return "null" if v is None else show(v)
+    if v is None:
+        return "null"
+    if quote:
+        return show(v)
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, int | float):
+        return "a number"
+    return f"a string of {len(str(v))} character{'' if len(str(v)) == 1 else 's'}"
 
 
 # --- the typed layer (schemas subclass Reader) ---------------------------------------------------
@@ -345,6 +356,26 @@ class Reader:
             if k not in node.keys:
                 self.fail(node, key, f"missing required key {k!r}")
         return node.keys
+
+    def top_mapping(self, root: Node, allowed, what: str, hint: str, required=()) -> dict:
+        """The top-level mapping of a file that should be ``what`` ("a world file", ...), whose
+        main keys are ``hint`` ("schema, physical, virtual").
+
+        Nothing of the file is quoted before one of its keys is met: a file named by mistake
+        (a password file, a private key) is said not to be ``what``, not shown. A first key that
+        is a near miss of an allowed one (``scheme``) is named, with the suggestion."""
+        if root.kind != "map":
+            self.fail(root, None, f"expected a mapping at the top level ({hint}, ...), got "
+                      f"{describe(root, quote=False)}: not {what}")
+        first = next(iter(root.keys.items()), None)
+        if first is not None and first[0] not in allowed:
+            k, (knode, _) = first
+            near = _IDENTIFIER.fullmatch(k) and difflib.get_close_matches(
+                k, list(allowed), n=1, cutoff=0.6)
+            if not near:
+                self.fail(knode, None, f"not {what}: its first key is none of {hint}, ... "
+                          f"(expected one of: {', '.join(sorted(allowed))}; the line is not shown)")
+        return self.mapping(root, "", allowed, required)
 
     def seq(self, node: Node, key: str, what: str) -> list[Node]:
         if node.kind != "seq":
