@@ -4,12 +4,11 @@ it names, checked by hash, and a real Dask scheduler and worker started in folde
 from __future__ import annotations
 
 import hashlib
-import json
+import ipaddress
 import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +17,8 @@ import pytest
 from walker.errors import WorldError
 from walker.files.bundle import WorldBundle, bundle_world, load_bundle
 from walker.files.worldfile import load_world, world_files
-from walker.simulation.experiment import ControllerSpec, Study, run_study
+from walker.simulation.cluster import ClusterTLS, local_cluster
+from walker.simulation.experiment import ControllerSpec, Study, read_trials, run_study
 
 WALL_CLOCK = {"wall_time_s"}
 
@@ -92,31 +92,8 @@ def test_a_corrupted_bundle_is_refused(tmp_path):
         load_bundle(bad)
 
 
-def _start(cmd: list[str], cwd: Path) -> subprocess.Popen:
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-
-
-def _address(scheduler_file: Path, proc: subprocess.Popen, timeout_s: float = 60.0) -> str:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if scheduler_file.exists():
-            try:
-                return json.loads(scheduler_file.read_text())["address"]
-            except (ValueError, KeyError):
-                pass
-        if proc.poll() is not None:
-            pytest.fail("the dask scheduler exited at start")
-        time.sleep(0.2)
-    pytest.fail("the dask scheduler did not start")
-
-
 def test_real_scheduler_and_worker_in_other_folders_equal_the_serial_run(tmp_path, monkeypatch):
     pytest.importorskip("dask.distributed")
-    dask = Path(sys.executable).with_name("dask")
-    if not dask.exists():
-        pytest.skip("the dask command is not installed beside this Python")
     lab(tmp_path)
     monkeypatch.chdir(tmp_path)
     study = Study(worlds=("lab/lab.yaml",),  # relative: meaningless in the worker's folder
@@ -125,25 +102,8 @@ def test_real_scheduler_and_worker_in_other_folders_equal_the_serial_run(tmp_pat
     serial = run_study(study, tmp_path / "serial", workers=1, slots=2)
     assert len(serial) == 6 and all(r["status"] == "ok" for r in serial)
 
-    for folder in ("sched", "work"):
-        (tmp_path / folder).mkdir()
-    sfile = tmp_path / "sched" / "scheduler.json"
-    procs = [_start([str(dask), "scheduler", "--port", "0", "--no-dashboard",
-                     "--scheduler-file", str(sfile)], tmp_path / "sched")]
-    try:
-        address = _address(sfile, procs[0])
-        procs.append(_start([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                             "--no-dashboard", "--local-directory", str(tmp_path / "work")],
-                            tmp_path / "work"))
-        remote = run_study(study, tmp_path / "remote", scheduler=address, slots=2)
-    finally:
-        for p in procs[::-1]:
-            p.terminate()
-        for p in procs[::-1]:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+    with local_cluster(tmp_path / "cluster", 1) as cluster:
+        remote = run_study(study, tmp_path / "remote", scheduler=cluster.address, slots=2)
     assert comparable(remote) == comparable(serial)
 
 
@@ -169,3 +129,122 @@ def test_included_environments_and_recorded_walks_travel_with_the_world(tmp_path
 
     again = load_bundle(bundle)
     assert len(generate_trial(again, 0, 0).entries) > 0
+
+
+# --- who can reach the cluster (docs/model.md#clusters) ------------------------------------------
+def _listening(pid: int) -> list[str]:
+    """The local addresses of the TCP sockets process ``pid`` listens on (from /proc)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    out = []
+    for table, width in (("tcp", 8), ("tcp6", 32)):
+        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
+            f = line.split()
+            if f[3] == "0A" and f[9] in inodes:  # state LISTEN
+                hexip, port = f[1].split(":")
+                raw = bytes.fromhex(hexip)
+                if width == 8:
+                    ip = ".".join(str(b) for b in raw[::-1])
+                else:  # four little-endian 32-bit words
+                    words = [raw[i:i + 4][::-1] for i in range(0, 16, 4)]
+                    ip = ipaddress.IPv6Address(b"".join(words)).compressed
+                out.append(f"{ip}:{int(port, 16)}")
+    return out
+
+
+def _tree(pid: int) -> list[int]:
+    """``pid`` and every process below it."""
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        for task in Path(f"/proc/{p}/task").iterdir():
+            children = (task / "children").read_text().split()
+            todo += [int(c) for c in children]
+    return out
+
+
+def _certificates(folder: Path) -> ClusterTLS:
+    """A certificate authority and one certificate for 127.0.0.1 signed by it (openssl)."""
+    openssl = shutil.which("openssl")
+    if openssl is None:
+        pytest.skip("openssl is not installed")
+    folder.mkdir()
+
+    def run(*args: str) -> None:
+        subprocess.run([openssl, *args], cwd=folder, check=True, capture_output=True)
+
+    run("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", "ca.key", "-out", "ca.pem",
+        "-days", "2", "-subj", "/CN=walker-test-ca")
+    run("req", "-newkey", "rsa:2048", "-nodes", "-keyout", "node.key", "-out", "node.csr",
+        "-subj", "/CN=127.0.0.1")
+    (folder / "ext.cnf").write_text("subjectAltName=IP:127.0.0.1,DNS:localhost\n")
+    run("x509", "-req", "-in", "node.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
+        "-CAcreateserial", "-out", "node.pem", "-days", "2", "-extfile", "ext.cnf")
+    return ClusterTLS(str(folder / "ca.pem"), str(folder / "node.pem"), str(folder / "node.key"))
+
+
+def test_a_tls_cluster_on_loopback_runs_the_same_trials_and_refuses_plain_clients(tmp_path):
+    pytest.importorskip("dask.distributed")
+    if not Path("/proc/net/tcp").exists():
+        pytest.skip("needs Linux /proc")
+    tls = _certificates(tmp_path / "certs")
+    lab(tmp_path)
+    world = str(tmp_path / "lab" / "lab.yaml")
+    args = ["run", world, "--controller", "s2c", "--paths", "2", "--slots", "1"]
+    serial = subprocess.run([sys.executable, "-m", "walker.cli", *args, "--workers", "1",
+                             "--out", str(tmp_path / "serial")], capture_output=True, text=True,
+                            timeout=300)
+    assert serial.returncode == 0, serial.stderr
+    with local_cluster(tmp_path / "cluster", 1, tls=tls) as cluster:
+        assert cluster.address.startswith("tls://127.0.0.1:")
+        found = [addr for proc in cluster.processes for pid in _tree(proc.pid)
+                 for addr in _listening(pid)]
+        # the scheduler, the nanny, the worker and their HTTP servers: loopback only
+        assert len(found) >= 4 and all(a.startswith("127.0.0.1:") for a in found), found
+        tls_args = ["--scheduler", cluster.address, "--tls-ca-file", tls.ca_file,
+                    "--tls-cert", tls.cert, "--tls-key", tls.key]
+        remote = subprocess.run([sys.executable, "-m", "walker.cli", *args, *tls_args,
+                                 "--out", str(tmp_path / "remote")], capture_output=True,
+                                text=True, timeout=300)
+        assert remote.returncode == 0, remote.stderr
+        plain = subprocess.run([sys.executable, "-m", "walker.cli", *args, "--scheduler",
+                                cluster.address, "--out", str(tmp_path / "plain")],
+                               capture_output=True, text=True, timeout=120)
+    assert comparable(read_trials(tmp_path / "remote" / "trials.csv")) == comparable(
+        read_trials(tmp_path / "serial" / "trials.csv"))
+    assert plain.returncode == 2
+    [line] = plain.stderr.strip().splitlines()
+    assert "cannot reach the Dask scheduler" in line and "--tls-ca-file" in line, line
+    assert not (tmp_path / "plain" / "trials.csv").exists() or not read_trials(
+        tmp_path / "plain" / "trials.csv")
+
+
+def test_tls_options_are_checked_before_anything_runs(tmp_path):
+    world = lab(tmp_path)
+    base = [sys.executable, "-m", "walker.cli", "run", str(world), "--controller", "s2c",
+            "--paths", "1", "--out", str(tmp_path / "o")]
+    (tmp_path / "ca.pem").write_text("x")
+    cases = {
+        "without a tls scheduler": (["--tls-ca-file", str(tmp_path / "ca.pem"), "--tls-cert",
+                                     str(tmp_path / "ca.pem"), "--tls-key",
+                                     str(tmp_path / "ca.pem")], "are for a tls:// --scheduler"),
+        "not all three": (["--scheduler", "tls://127.0.0.1:1", "--tls-ca-file",
+                           str(tmp_path / "ca.pem")], "go together"),
+        "a missing file": (["--scheduler", "tls://127.0.0.1:1", "--tls-ca-file",
+                            str(tmp_path / "ca.pem"), "--tls-cert", str(tmp_path / "no.pem"),
+                            "--tls-key", str(tmp_path / "ca.pem")],
+                           f"--tls-cert {tmp_path / 'no.pem'}: cannot read it"),
+    }
+    for name, (extra, message) in cases.items():
+        proc = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2, (name, proc.stderr)
+        [line] = proc.stderr.strip().splitlines()
+        assert message in line, (name, line)
+    assert not (tmp_path / "o" / "trials.csv").exists()

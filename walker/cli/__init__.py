@@ -34,6 +34,7 @@ from walker.cli.args import (
     add_trial_options,
     check_streams,
     check_world_settings,
+    cluster_security,
     controller_specs,
     progress_bar,
     sim_options,
@@ -234,7 +235,8 @@ def _cmd_run(args) -> int:
                 write_trace(out / "traces", r)
 
     rows = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
-                     slots=args.slots, progress=progress_bar(f"{world.label} {spec.label}"),
+                     security=cluster_security(args), slots=args.slots,
+                     progress=progress_bar(f"{world.label} {spec.label}"),
                      on_results=on_results)
     for key, s in summary(rows).items():
         vd = [float(r["virtual_distance_m"]) for r in rows if r["status"] == "ok"]
@@ -264,7 +266,8 @@ def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) 
 
     metrics = [check_metric(m) for m in getattr(args, "metric", [])]
     rows = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
-                     slots=args.slots, progress=progress_bar(label))
+                     security=cluster_security(args), slots=args.slots,
+                     progress=progress_bar(label))
     labels = [c.label for c in study.controllers]
     comps = write_compare(rows, out, labels, metrics=metrics, paper=paper)
     from walker.analysis.stats import format_anova

@@ -125,7 +125,13 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="worker processes (default: all cores; results equal a serial run)")
     p.add_argument("--scheduler", type=_scheduler, default=None, metavar="tcp://HOST:PORT",
-                   help="run on a Dask cluster instead (needs the 'dask' extra)")
+                   help="run on a Dask cluster instead (needs the 'dask' extra); whoever reaches "
+                        "it can run code on its workers (docs/model.md#clusters)")
+    for flag, what in (("--tls-ca-file", "the certificate authority"),
+                       ("--tls-cert", "this client's certificate"),
+                       ("--tls-key", "this client's private key")):
+        p.add_argument(flag, type=_out_path, default=None, metavar="PEM",
+                       help=f"{what} (PEM) for a tls:// --scheduler")
     p.add_argument("--slots", type=_positive_int, default=16, metavar="K",
                    help="trials simulated in lockstep per task (default: %(default)s; results "
                         "do not depend on it)")
@@ -258,6 +264,22 @@ def controller_specs(names: Sequence[str], params=(), reset=None, reset_params=(
     if len({s.label for s in specs}) != len(specs):
         raise ConfigError(f"a controller is listed twice: {', '.join(names)}")
     return specs
+
+
+def cluster_security(args):
+    """Dask's TLS settings from ``--tls-ca-file``, ``--tls-cert`` and ``--tls-key`` (None without
+    them), checked before anything runs."""
+    from walker.simulation.cluster import ClusterTLS
+
+    files = (args.tls_ca_file, args.tls_cert, args.tls_key)
+    if not any(files):
+        return None
+    if not (args.scheduler or "").startswith("tls://"):
+        raise ConfigError("--tls-ca-file, --tls-cert and --tls-key are for a tls:// --scheduler")
+    if not all(files):
+        raise ConfigError("--tls-ca-file, --tls-cert and --tls-key go together (the authority, "
+                          "this client's certificate and its key)")
+    return ClusterTLS(*files).security()
 
 
 def check_world_settings(world) -> None:

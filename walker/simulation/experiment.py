@@ -558,7 +558,7 @@ def _isolated(task: _Task) -> list[TrialResult]:
             return [r for spec in task.controllers for r in _failed(label, task, spec, reason)]
 
 
-def _dask(tasks: Sequence[_Task], scheduler: str) -> Iterator[list[TrialResult]]:
+def _dask(tasks: Sequence[_Task], scheduler: str, security=None) -> Iterator[list[TrialResult]]:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -568,10 +568,15 @@ def _dask(tasks: Sequence[_Task], scheduler: str) -> Iterator[list[TrialResult]]
             "--scheduler needs Dask: pip install 'walker[dask]'"
         ) from None
     try:
-        client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+        client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S, security=security)
     except (OSError, ValueError, TypeError) as e:  # no scheduler there, or not an address
+        hint = ""
+        if scheduler.startswith("tls://") and security is None:
+            hint = ("; a tls:// scheduler needs --tls-ca-file, --tls-cert and --tls-key "
+                    "(docs/model.md#clusters)")
         raise ConfigError(f"cannot reach the Dask scheduler at {scheduler!r}: "
-                          f"{str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+                          f"{str(e).splitlines()[0] if str(e) else type(e).__name__}"
+                          f"{hint}") from None
     with client:
         futures = client.map(_run_task, tasks, pure=False)
         for f in as_completed(futures):
@@ -584,6 +589,7 @@ def run_study(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
+    security=None,
     slots: int = 16,
     progress: Callable[[int, int], None] | None = None,
     on_results: Callable[[list[TrialResult]], None] | None = None,
@@ -595,7 +601,11 @@ def run_study(
     workers : int, optional
         Worker processes (default: all cores; 1 runs in this process).
     scheduler : str, optional
-        Address of a Dask scheduler (``tcp://host:port``); overrides ``workers``.
+        Address of a Dask scheduler (``tcp://host:port``, ``tls://host:port``); overrides
+        ``workers``. Whoever reaches a scheduler can run code on its workers: see
+        docs/model.md#clusters.
+    security : distributed.security.Security, optional
+        Dask's TLS settings for the connection (:meth:`walker.simulation.cluster.ClusterTLS.security`).
     slots : int
         Paths per task, run in lockstep.
     progress : callable, optional
@@ -618,11 +628,11 @@ def run_study(
     except OSError as e:
         raise ConfigError(f"cannot write to output folder {out}: {e.strerror or e}") from None
     with _folder_lock(out):
-        return _run_locked(study, out, workers=workers, scheduler=scheduler, slots=slots,
-                           progress=progress, on_results=on_results)
+        return _run_locked(study, out, workers=workers, scheduler=scheduler, security=security,
+                           slots=slots, progress=progress, on_results=on_results)
 
 
-def _run_locked(study: Study, out: Path, *, workers, scheduler, slots, progress,
+def _run_locked(study: Study, out: Path, *, workers, scheduler, security, slots, progress,
                 on_results) -> list[dict[str, str]]:
     bundles = _bundles(study)  # every file read once, here: hashed, checked and run alike
     _check_world_labels(study, bundles)
@@ -636,7 +646,7 @@ def _run_locked(study: Study, out: Path, *, workers, scheduler, slots, progress,
                      for c in t.controllers]
         total = sum(len(t.paths) * len(t.controllers) * (t.options.users or 1) for t in tasks)
         if scheduler:
-            stream = _dask(tasks, scheduler)
+            stream = _dask(tasks, scheduler, security)
         elif workers == 1 or len(tasks) <= 1:
             stream = _serial(tasks)
         else:
