@@ -574,3 +574,22 @@ def test_a_file_of_the_right_kind_still_shows_its_bad_line(tmp_path):
     assert "unknown key 'scheme' (did you mean 'schema'?)" in proc.stderr
     (tmp_path / "u.yaml").write_text("schema: 1\ncolour: blue\n")
     assert "unknown key 'colour'" in _cli("validate", str(tmp_path / "u.yaml")).stderr
+
+
+# --- 12 (part). a recorded walk of absurd times ---------------------------------------------------
+@pytest.mark.parametrize("rows, message", [
+    ("0,0,0\n1,0,1e308\n", "row 3: expected 'x,y,t' (three finite numbers, positions within "
+                           "±1e+06 m, time within ±1e+09 s), got '1,0,1e308'"),
+    ("0,0,0\n0.5,0,1\n1,0,-1e308\n", "row 4: expected 'x,y,t'"),
+    ("0,0,-1e9\n1,0,1e9\n", "lasts 2e+09 s: 40000000000 frames of 0.05 s; expected at most"),
+])
+def test_a_replay_with_absurd_times_gets_one_line_and_no_warning(tmp_path, rows, message):
+    (tmp_path / "walk.csv").write_text("x,y,t\n" + rows)
+    (tmp_path / "rw.yaml").write_text(_ROOM.replace("[0, 0], [9, 0], [9, 9], [0, 9]",
+                                                    "[-9, -9], [9, -9], [9, 9], [-9, 9]")
+                                      + "path: {model: replay, file: walk.csv}\n")
+    proc = subprocess.run([sys.executable, "-W", "error", "-m", "walker.cli", "validate",
+                           str(tmp_path / "rw.yaml")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    [line] = proc.stderr.strip().splitlines()
+    assert message in line, line

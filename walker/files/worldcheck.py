@@ -50,6 +50,9 @@ _COORDINATE = Param(name="coordinate", default=0.0, kind=float, low=-COORDINATE_
 _REASON_AT = re.compile(r"^(.*)\[(\S+) (\S+)\]$")
 _LINE_CONTENT = re.compile("[^\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]+")
 """A run of characters between line breaks, the breaks being those of :meth:`str.splitlines`."""
+TIME_LIMIT_S = 1e9
+"""Largest magnitude of a recorded walk's time (about 32 years): larger times overflow the
+frame arithmetic long before any walk is that long."""
 
 
 def _is_xy(row: str) -> bool:
@@ -167,7 +170,8 @@ def _read_xyt(p: Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
             return None
         if len(v) != 3 or not all(math.isfinite(x) for x in v):
             return None
-        return v if abs(v[0]) <= COORDINATE_LIMIT_M and abs(v[1]) <= COORDINATE_LIMIT_M else None
+        return v if (abs(v[0]) <= COORDINATE_LIMIT_M and abs(v[1]) <= COORDINATE_LIMIT_M
+                     and abs(v[2]) <= TIME_LIMIT_S) else None
 
     if lines and parse(lines[0][1]) is None:
         lines = lines[1:]  # a header row
@@ -178,7 +182,7 @@ def _read_xyt(p: Path) -> tuple[np.ndarray, np.ndarray, list[int]]:
         v = parse(t)
         if v is None:
             raise _bad_row(row, t, len(rows), f"'x,y,t' (three finite numbers, positions "
-                           f"within ±{COORDINATE_LIMIT_M:g} m, time in s)")
+                           f"within ±{COORDINATE_LIMIT_M:g} m, time within ±{TIME_LIMIT_S:g} s)")
         rows.append(v)
     if len(rows) < 2:
         raise ValueError(f"has {len(rows)} 'x,y,t' row{'' if len(rows) == 1 else 's'}; expected "
