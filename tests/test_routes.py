@@ -76,6 +76,8 @@ NOT_TRIAL_OPTIONS = {
     "--help": "prints help",
     "--out": "where the results go (every case writes its own folder)",
     "--scheduler": "the route itself: test_a_dask_cluster_gives_the_api_trials",
+    "--tls-ca-file": "how the scheduler is reached: test_cluster.py's TLS cluster gives the "
+                     "serial trials", "--tls-cert": "as --tls-ca-file", "--tls-key": "as --tls-ca-file",
     "--metric": "what the report tests, not the trials",
     "--controllers": "compare's list: test_compare_equals_the_api",
     "--experiments": "which bundled worlds (paper)",
