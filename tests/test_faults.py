@@ -1,7 +1,12 @@
-"""Nothing is lost: concurrent runs into one folder, kills while repairing trials.csv, full disks.
+"""The fault and hostile-input campaign's cases, one section per finding (numbered as found).
 
-Each case is one a fault campaign found losing or mixing results; the test reproduces it through
-the command line (a second process) or by failing the file system call where the fault strikes.
+Nothing lost or mixed (concurrent runs into one folder, kills while repairing trials.csv, full
+disks, worlds sharing a file name, files changed between runs); nothing run that was not asked
+for (import paths named in files); nothing read that was not named, nor quoted from a file named
+by mistake (what a worker loads, password-like files on every route); limits and one-line
+errors (absurd path counts and times, CSVs of blank lines, bad schedulers, damaged output
+folders, walker import targets, an empty --out). Each test reproduces the case through the
+command line (a second process) or by failing the file system call where the fault strikes.
 """
 
 from __future__ import annotations
@@ -363,6 +368,51 @@ def test_an_absurd_number_of_paths_is_refused_at_once(tmp_path):
     with pytest.raises(ConfigError, match="expected 1 to 1,000,000 paths"):
         run_study(_study(world, paths=MAX_PATHS + 1), out, workers=1)
     assert not out.exists()
+
+
+class _CountingDone(set):
+    """A ``done`` set that counts its lookups."""
+
+    lookups = 0
+
+    def __contains__(self, key):
+        type(self).lookups += 1
+        return super().__contains__(key)
+
+
+def test_tasks_are_made_as_they_are_taken(tmp_path):
+    """A million paths: the first task costs one task's lookups, not a pass over every path."""
+    from walker.defaults import MAX_PATHS
+
+    world = _world(tmp_path)
+    study = Study(worlds=(world,), controllers=(ControllerSpec(name="s2c"),
+                                                ControllerSpec(name="none")),
+                  paths=MAX_PATHS, seed=0)
+    bundles = E._bundles(study)
+    done = _CountingDone()
+    first = next(E._tasks(study, done, 16, bundles))
+    assert first.paths == tuple(range(16)) and len(first.controllers) == 2
+    assert done.lookups == 2 * 16
+
+
+@settings(max_examples=40, deadline=None)
+@given(paths=st.integers(1, 40), slots=st.integers(1, 9), users=st.integers(1, 2),
+       done_bits=st.integers(0, 2 ** 160 - 1), split=st.booleans())
+def test_tasks_cover_every_missing_trial_once(tmp_path_factory, paths, slots, users, done_bits,
+                                              split):
+    world = _world(tmp_path_factory.mktemp("w"))
+    names = ("s2c", "none")
+    study = Study(worlds=(world,), controllers=tuple(ControllerSpec(name=n) for n in names),
+                  paths=paths, seed=0, users=(users,))
+    keys = [("faults", c, users, p, u) for c in names for p in range(paths) for u in range(users)]
+    done = {k for i, k in enumerate(keys) if done_bits >> i & 1}
+    missing = {(c, p) for c in names for p in range(paths)  # a trial: every user's row
+               if any(("faults", c, users, p, u) not in done for u in range(users))}
+    got = [(c.label, p) for t in E._tasks(study, done, slots, E._bundles(study), split=split)
+           for c in t.controllers for p in t.paths]
+    assert sorted(got) == sorted(missing)  # every unfinished trial, once
+    for t in E._tasks(study, done, slots, E._bundles(study), split=split):
+        assert len(t.paths) <= slots and (not split or len(t.controllers) == 1)
 
 
 # --- 8. what a worker loads ---------------------------------------------------------------------

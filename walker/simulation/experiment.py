@@ -50,6 +50,10 @@ TRIALS_FILE = "trials.csv"
 MANIFEST_FILE = "study.json"
 DASK_CONNECT_TIMEOUT_S = 10
 """How long a run waits for ``--scheduler`` to answer before it gives up with one line."""
+POOL_WINDOW = 64
+"""Tasks per worker process taken ahead of the running ones (to run the biggest first)."""
+DASK_IN_FLIGHT = 1024
+"""Most tasks submitted to a Dask scheduler at once; more follow as results come back."""
 LOCK_FILE = ".walker.lock"
 """Held (``flock``) by the run writing the folder: a second run into it is refused."""
 
@@ -446,12 +450,18 @@ def _key(row: Mapping[str, str]) -> tuple[str, str, int, int, int]:
     return (row["world"], row["controller"], int(row["users"]), int(row["path"]), int(row["user"]))
 
 
-def _tasks(study: Study, done, slots: int, bundles: Mapping[str, WorldBundle]) -> list[_Task]:
-    """The study's unfinished trials as tasks of at most ``slots`` paths; the controllers that
-    still need the same paths share a task (each path is generated once)."""
+def _tasks(study: Study, done, slots: int, bundles: Mapping[str, WorldBundle], *,
+           split: bool = False) -> Iterator[_Task]:
+    """The study's unfinished trials as tasks of at most ``slots`` paths, made as they are taken:
+    memory does not grow with the number of paths. Path k goes to the task of paths
+    ``k // slots * slots`` onward; the controllers that still need the same paths of it share a
+    task (each path is generated once), or with ``split`` each gets its own.
+
+    ``done`` may grow while tasks are taken (it is the results file's): a path is in one task
+    only, so the rows written meanwhile are never those of a task still to be made.
+    """
     from walker.files.variants import variant_label
 
-    tasks = []
     for wf in study.worlds:
         bundle = bundles[wf]  # what a worker loads: it may share no disk with us
         world = _load(bundle)
@@ -463,24 +473,32 @@ def _tasks(study: Study, done, slots: int, bundles: Mapping[str, WorldBundle]) -
             label = variant_label(world.label, variant)
             for n in study.users or (world.user.count,):
                 options = dataclasses.replace(study.options, users=n)
-                groups: list[tuple[tuple[int, ...], list[ControllerSpec]]] = []
-                for c in study.controllers:
-                    # a trial of n users is done when every user's row is there
-                    todo = tuple(p for p in range(study.paths)
-                                 if any((label, c.label, n, p, u) not in done for u in range(n)))
-                    same = next((g for g in groups if g[0] == todo), None)
-                    if same is not None:
-                        same[1].append(c)
-                    elif todo:
-                        groups.append((todo, [c]))
-                for todo, specs in groups:
-                    for i in range(0, len(todo), slots):
-                        tasks.append(_Task(wf, bundle, tuple(specs), study.seed,
-                                           todo[i : i + slots], options, variant))
-    return tasks
+                for start in range(0, study.paths, slots):
+                    chunk = range(start, min(start + slots, study.paths))
+                    groups: list[tuple[tuple[int, ...], list[ControllerSpec]]] = []
+                    for c in study.controllers:
+                        # a trial of n users is done when every user's row is there
+                        todo = tuple(p for p in chunk if any(
+                            (label, c.label, n, p, u) not in done for u in range(n)))
+                        same = None if split else next((g for g in groups if g[0] == todo), None)
+                        if same is not None:
+                            same[1].append(c)
+                        elif todo:
+                            groups.append((todo, [c]))
+                    for todo, specs in groups:
+                        yield _Task(wf, bundle, tuple(specs), study.seed, todo, options, variant)
 
 
-def _serial(tasks: Sequence[_Task]) -> Iterator[list[TrialResult]]:
+def _count(tasks: Iterable[_Task]) -> tuple[int, int]:
+    """(tasks, trials) of a stream of tasks, a trial counted once per user."""
+    n = total = 0
+    for t in tasks:
+        n += 1
+        total += len(t.paths) * len(t.controllers) * (t.options.users or 1)
+    return n, total
+
+
+def _serial(tasks: Iterable[_Task]) -> Iterator[list[TrialResult]]:
     for t in tasks:
         yield _run_task(t)
 
@@ -504,30 +522,50 @@ def _task_size(task: _Task) -> int:
     return len(task.paths) * len(task.controllers) * (task.options.users or 1) * (2 if orca else 1)
 
 
-def _pool(tasks: Sequence[_Task], workers: int) -> Iterator[list[TrialResult]]:
+def _pool(tasks: Iterable[_Task], workers: int) -> Iterator[list[TrialResult]]:
     """Run tasks in worker processes, at most ``workers`` in flight.
+
+    Tasks are taken from ``tasks`` into a window of at most :data:`POOL_WINDOW` × ``workers``,
+    and the biggest in the window goes first, so that no worker is left alone with a big one at
+    the end (a study of fewer tasks runs them biggest first).
 
     A worker that dies (killed, out of memory, a crash in compiled code) breaks the pool and
     every in-flight task with it; those tasks are then re-run one at a time in a fresh process of
     their own, so only the one that really kills its worker is recorded as failed, and the rest
     of the study goes on in a new pool.
     """
-    # the biggest tasks first, so that no worker is left alone with a big one at the end
-    queue = sorted(tasks, key=_task_size)
-    while queue:
+    import heapq
+    import itertools
+
+    source = iter(tasks)
+    order = itertools.count()
+    window: list[tuple[int, int, _Task]] = []  # (-size, arrival, task): a heap, biggest first
+
+    def refill() -> None:
+        while len(window) < POOL_WINDOW * workers:
+            t = next(source, None)
+            if t is None:
+                return
+            heapq.heappush(window, (-_task_size(t), next(order), t))
+
+    refill()
+    while window:
         broken: list[_Task] = []  # in flight when the pool broke
         pool_ok = True
         with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker) as ex:
             running: dict[Future, _Task] = {}
             try:
-                while queue or running:
-                    while queue and len(running) < workers and pool_ok:
+                while window or running:
+                    while window and len(running) < workers and pool_ok:
+                        t = window[0][2]
                         try:
-                            f = ex.submit(_run_task, queue[-1])
+                            f = ex.submit(_run_task, t)
                         except BrokenProcessPool:  # a worker died before its future said so
                             pool_ok = False
                             break
-                        running[f] = queue.pop()
+                        heapq.heappop(window)
+                        running[f] = t
+                        refill()
                     if not running:
                         break
                     finished, _ = wait(running, return_when=FIRST_COMPLETED)
@@ -558,7 +596,9 @@ def _isolated(task: _Task) -> list[TrialResult]:
             return [r for spec in task.controllers for r in _failed(label, task, spec, reason)]
 
 
-def _dask(tasks: Sequence[_Task], scheduler: str, security=None) -> Iterator[list[TrialResult]]:
+def _dask(tasks: Iterable[_Task], scheduler: str, security=None) -> Iterator[list[TrialResult]]:
+    import itertools
+
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -578,9 +618,14 @@ def _dask(tasks: Sequence[_Task], scheduler: str, security=None) -> Iterator[lis
                           f"{str(e).splitlines()[0] if str(e) else type(e).__name__}"
                           f"{hint}") from None
     with client:
-        futures = client.map(_run_task, tasks, pure=False)
-        for f in as_completed(futures):
+        source = iter(tasks)  # submitted as results come back: at most DASK_IN_FLIGHT at once
+        running = as_completed([client.submit(_run_task, t, pure=False)
+                                for t in itertools.islice(source, DASK_IN_FLIGHT)])
+        for f in running:
             yield f.result()
+            t = next(source, None)
+            if t is not None:
+                running.add(client.submit(_run_task, t, pure=False))
 
 
 def run_study(
@@ -640,14 +685,15 @@ def _run_locked(study: Study, out: Path, *, workers, scheduler, security, slots,
     results = _ResultsFile(out / TRIALS_FILE)
     try:
         workers = workers or os.cpu_count() or 1
-        tasks = _tasks(study, results.done, slots, bundles)
-        if len(tasks) < 2 * workers or scheduler:  # too few to keep every worker busy: split
-            tasks = [dataclasses.replace(t, controllers=(c,)) for t in tasks
-                     for c in t.controllers]
-        total = sum(len(t.paths) * len(t.controllers) * (t.options.users or 1) for t in tasks)
+        # counted first (tasks are made again as they are run, so none is held in memory)
+        n_tasks, total = _count(_tasks(study, results.done, slots, bundles))
+        split = n_tasks < 2 * workers or bool(scheduler)  # too few to keep every worker busy
+        tasks = _tasks(study, results.done, slots, bundles, split=split)
+        if split:
+            n_tasks = _count(_tasks(study, results.done, slots, bundles, split=True))[0]
         if scheduler:
             stream = _dask(tasks, scheduler, security)
-        elif workers == 1 or len(tasks) <= 1:
+        elif workers == 1 or n_tasks <= 1:
             stream = _serial(tasks)
         else:
             stream = _pool(tasks, workers)
