@@ -643,3 +643,28 @@ def test_a_replay_with_absurd_times_gets_one_line_and_no_warning(tmp_path, rows,
     assert proc.returncode == 2
     [line] = proc.stderr.strip().splitlines()
     assert message in line, line
+
+
+# --- 12 (part). walker import --out on a read-only file system ------------------------------------
+def test_import_onto_a_read_only_file_system_gets_one_line(tmp_path, monkeypatch, capsys):
+    """The write fails and so does the cleanup of its temporary file: one line, no traceback."""
+    from walker.cli import main
+
+    (tmp_path / "room.txt").write_text("0,0\n5,0\n5,5\n0,5\n")
+    real_unlink = Path.unlink
+
+    def read_only(self, *a, **kw):
+        if self.name.endswith(".tmp.yaml"):
+            raise OSError(errno.EROFS, "Read-only file system")
+        return real_unlink(self, *a, **kw)
+
+    def no_write(self, *a, **kw):
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(Path, "unlink", read_only)
+    monkeypatch.setattr(Path, "write_text", no_write)
+    out = tmp_path / "room.yaml"
+    assert main(["import", "pasumi", str(tmp_path / "room.txt"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Read-only file system" in err[0], err
+    assert not out.exists()
