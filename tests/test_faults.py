@@ -600,15 +600,18 @@ def _routes(tmp_path: Path, secret: Path) -> dict[str, list[str]]:
 
 
 @pytest.mark.parametrize("kind", sorted(_SECRET_FILES))
-def test_no_line_of_a_file_named_by_mistake_is_shown(tmp_path, kind):
+def test_no_line_of_a_file_named_by_mistake_is_shown(tmp_path, capsys, kind):
+    from walker.cli import main  # in this process: the command line's own entry point
+
     secret = tmp_path / f"secret-{kind}"
     secret.write_text(_SECRET_FILES[kind])
     (tmp_path / "ok.txt").write_text("0,0\n5,0\n5,5\n0,5\n")
     for route, args in _routes(tmp_path, secret).items():
-        proc = _cli(*args)
-        assert proc.returncode == 2, (route, proc.stdout, proc.stderr)
-        assert _SECRET not in proc.stderr + proc.stdout, (route, proc.stderr)
-        assert len(proc.stderr.strip().splitlines()) == 1, (route, proc.stderr)
+        code = main(args)
+        out, err = capsys.readouterr()
+        assert code == 2, (route, out, err)
+        assert _SECRET not in err + out, (route, err)
+        assert len(err.strip().splitlines()) == 1, (route, err)
 
 
 def test_a_file_of_the_right_kind_still_shows_its_bad_line(tmp_path):
