@@ -32,17 +32,13 @@ from walker.simulation.experiment import ControllerSpec, Study, read_trials, run
 
 REPO = Path(__file__).resolve().parent.parent
 
-WORLD = """\
-schema: 1
-name: faults
+_ROOMS = """\
 physical:
   boundary: [[-3, -3], [3, -3], [3, 3], [-3, 3]]
 virtual:
   boundary: [[-8, -8], [8, -8], [8, 8], [-8, 8]]
-path:
-  model: waypoints
-  waypoints: {waypoints}
 """
+WORLD = "schema: 1\nname: faults\n" + _ROOMS + "path:\n  model: waypoints\n  waypoints: {waypoints}\n"
 
 
 def _world(tmp_path: Path, waypoints: int = 6) -> str:
@@ -373,10 +369,12 @@ def test_an_absurd_number_of_paths_is_refused_at_once(tmp_path):
 class _CountingDone(set):
     """A ``done`` set that counts its lookups."""
 
-    lookups = 0
+    def __init__(self) -> None:
+        super().__init__()
+        self.lookups = 0
 
     def __contains__(self, key):
-        type(self).lookups += 1
+        self.lookups += 1
         return super().__contains__(key)
 
 
@@ -416,15 +414,7 @@ def test_tasks_cover_every_missing_trial_once(tmp_path_factory, paths, slots, us
 
 
 # --- 8. what a worker loads ---------------------------------------------------------------------
-_ABS_WORLD = """\
-schema: 1
-name: absolute
-physical:
-  boundary: [[-3, -3], [3, -3], [3, 3], [-3, 3]]
-virtual:
-  boundary: [[-8, -8], [8, -8], [8, 8], [-8, 8]]
-path: {{model: file, file: {csv}}}
-"""
+_ABS_WORLD = "schema: 1\nname: absolute\n" + _ROOMS + "path: {{model: file, file: {csv}}}\n"
 
 
 def test_a_worker_loads_the_bytes_the_study_hashed_not_its_own_disk(tmp_path):

@@ -489,13 +489,15 @@ def _tasks(study: Study, done, slots: int, bundles: Mapping[str, WorldBundle], *
                         yield _Task(wf, bundle, tuple(specs), study.seed, todo, options, variant)
 
 
-def _count(tasks: Iterable[_Task]) -> tuple[int, int]:
-    """(tasks, trials) of a stream of tasks, a trial counted once per user."""
-    n = total = 0
+def _count(tasks: Iterable[_Task]) -> tuple[int, int, int]:
+    """(tasks, tasks if split per controller, trials) of a stream of tasks, a trial counted once
+    per user. Split, a task of k controllers is k tasks of the same paths."""
+    n = n_split = total = 0
     for t in tasks:
         n += 1
+        n_split += len(t.controllers)
         total += len(t.paths) * len(t.controllers) * (t.options.users or 1)
-    return n, total
+    return n, n_split, total
 
 
 def _serial(tasks: Iterable[_Task]) -> Iterator[list[TrialResult]]:
@@ -686,11 +688,11 @@ def _run_locked(study: Study, out: Path, *, workers, scheduler, security, slots,
     try:
         workers = workers or os.cpu_count() or 1
         # counted first (tasks are made again as they are run, so none is held in memory)
-        n_tasks, total = _count(_tasks(study, results.done, slots, bundles))
+        n_tasks, n_split, total = _count(_tasks(study, results.done, slots, bundles))
         split = n_tasks < 2 * workers or bool(scheduler)  # too few to keep every worker busy
         tasks = _tasks(study, results.done, slots, bundles, split=split)
         if split:
-            n_tasks = _count(_tasks(study, results.done, slots, bundles, split=True))[0]
+            n_tasks = n_split
         if scheduler:
             stream = _dask(tasks, scheduler, security)
         elif workers == 1 or n_tasks <= 1:
