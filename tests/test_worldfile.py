@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import re
-import time
 from pathlib import Path
 
 import numpy as np
@@ -685,22 +684,38 @@ def test_string_source_defaults():
         loads_world("schema: 1\n")
 
 
-def test_alias_bomb_is_refused_quickly():
+@pytest.fixture
+def events_read(monkeypatch):
+    """How many YAML events the reader pulled (a refusal must come early, not after expansion)."""
+    import walker.files.yamlfile as yamlfile
+
+    count = [0]
+    parse = yaml.parse
+
+    def counting(*args, **kwargs):
+        for ev in parse(*args, **kwargs):
+            count[0] += 1
+            yield ev
+
+    monkeypatch.setattr(yamlfile.yaml, "parse", counting)
+    return count
+
+
+def test_alias_bomb_is_refused_quickly(events_read):
     bomb = BOMB + "".join(f"x{i}: &x{i} [*i, *i, *i, *i]\n" for i in range(30))
-    t0 = time.perf_counter()
     with pytest.raises(WorldError, match="anchors and aliases are not supported"):
         loads_world(bomb)
+    assert events_read[0] <= 10  # refused at the first anchor, nothing expanded
     with pytest.raises(WorldError, match="anchors and aliases are not supported"):
         loads_world("schema: 1\nx: *undefined\n")
-    assert time.perf_counter() - t0 < 1.0
 
 
-def test_deep_nesting_is_refused_quickly():
-    t0 = time.perf_counter()
+def test_deep_nesting_is_refused_quickly(events_read):
     for text in ("[" * 100_000, "{a: " * 100_000, "- " * 10_000):
+        events_read[0] = 0
         with pytest.raises(WorldError, match="nested more than 32 levels|not valid YAML"):
             loads_world(text)
-    assert time.perf_counter() - t0 < 1.0
+        assert events_read[0] <= 3 * MAX_DEPTH, text[:10]  # refused at the limit, not the end
 
 
 # --- fuzzing -------------------------------------------------------------------------------------

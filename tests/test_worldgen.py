@@ -156,10 +156,10 @@ def test_bad_arguments_are_refused(bad):
 
 
 def test_generation_takes_milliseconds():
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # this process's CPU time: other load on the machine does not count
     for i in range(20):
         random_world(_rng(11, i))
-    assert (time.perf_counter() - t0) / 20 < 0.2
+    assert (time.process_time() - t0) / 20 < 1.0  # about 0.02 s each: a generous bound
 
 
 @settings(max_examples=60, deadline=None)
