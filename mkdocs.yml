@@ -10,6 +10,7 @@ nav:
       - Your own room: tutorials/own-room.md
       - Your own controller: tutorials/own-controller.md
       - Analysing trials.csv: tutorials/analysing-trials.md
+      - Collision tests: tutorials/collision-tests.md
   - World format: world-format.md
   - Studies: studies.md
   - Model: model.md

@@ -17,6 +17,7 @@ walker list --brief
 walker validate "$("$work/venv/bin/python" -c 'import walker; print(walker.bundled_world("exp1"))')"
 walker validate "$("$work/venv/bin/python" -c 'import walker; print(walker.bundled_world("rooms/openrdw-L-1"))')"
 walker validate "$("$work/venv/bin/python" -c 'import importlib.resources as r; print(r.files("walker.worlds") / "studies" / "room-size.yaml")')"
+"$work/venv/bin/python" -c 'import walker.testing as wt; wt.assert_reset(wt.walk(wt.box_world(6, 6), wt.forward(1), physical=(2.25, 0, 0)), within_frames=3)'
 walker paper --paths 2 --workers 2 --out runs/paper
 test -s runs/paper/paper.md
 echo "check_wheel: the installed wheel works from an empty folder"

@@ -26,6 +26,8 @@ __all__ = [
     "ControllerSetting",
     "ResetSetting",
     "SimulationRules",
+    "ResetEvent",
+    "ContactEvent",
     "frozen_array",
 ]
 
@@ -217,3 +219,36 @@ class SimulationRules:
     @property
     def authors_arithmetic(self) -> bool:
         return self.arithmetic == "authors"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ResetEvent:
+    """A reset as a traced trial records it (``SimOptions(trace=True)``)."""
+
+    frame: int
+    """The frame at whose end the reset started (a trace row's ``frame``)."""
+    physical_pose: Pose
+    """Where the user stood."""
+    trigger: int
+    """The physical proximity object nearest the user's centre, which the reset is counted
+    against (``resets_static`` / ``resets_moving`` / ``resets_user``): an index of
+    ``Environment.obj_kind``, named by ``Environment.describe_object``."""
+    direction_rad: float
+    """The physical direction the reset turns the user to face (after the reset escape)."""
+    escaped: bool = False
+    """The reset escape replaced the policy's direction (docs/model.md#escape)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ContactEvent:
+    """One of pymunk's contacts at the end of a traced frame."""
+
+    frame: int
+    space: str
+    """``"physical"`` or ``"virtual"``."""
+    shape: str
+    """The user's shape: ``"body"`` (the body circle), ``"buffer"`` (the reset-buffer circle) or
+    ``"centre"`` (the centre is inside a solid: the body and buffer overlap it too)."""
+    obj: int
+    """The object touched: an index of that space's ``Environment.obj_kind``, or -1 for the
+    outside of the boundary."""

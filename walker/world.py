@@ -188,16 +188,54 @@ class Environment:
         :data:`SOLID_FRAME_M` or ten times the room's size (the larger) beyond it. pymunk's static
         body holds them (:mod:`walker.simulation.physics`), so a user whose centre is inside an
         obstacle or beyond a wall is in contact (docs/model.md#contact-truth)."""
+        return tuple(piece for piece, _ in self._solid_pieces)
+
+    @cached_property
+    def solid_piece_objects(self) -> tuple[int, ...]:
+        """The proximity object of each of :attr:`solid_pieces`: the obstacle's index (as in
+        :attr:`seg_obj`), or -1 for the frame outside the boundary."""
+        return tuple(obj for _, obj in self._solid_pieces)
+
+    @cached_property
+    def _solid_pieces(self) -> tuple[tuple[np.ndarray, int], ...]:
         x0, y0, x1, y1 = self.bounds
         pad = max(SOLID_FRAME_M, 10.0 * max(x1 - x0, y1 - y0))
         frame = Polygon(shapely.box(x0 - pad, y0 - pad, x1 + pad, y1 + pad).exterior.coords,
                         [self.spec.boundary])
+        n_b = len(self.spec.boundary)
         pieces = []
-        for solid in (frame, *self.obstacle_polygons):
+        for obj, solid in enumerate((frame, *self.obstacle_polygons), start=n_b - 1):
             for tri in shapely.constrained_delaunay_triangles(solid).geoms:
                 if tri.area > 0.0:
-                    pieces.append(_readonly(np.asarray(tri.exterior.coords[:3], dtype=np.float64)))
+                    xy = _readonly(np.asarray(tri.exterior.coords[:3], dtype=np.float64))
+                    pieces.append((xy, -1 if obj == n_b - 1 else obj))
         return tuple(pieces)
+
+    def describe_object(self, obj: int) -> str:
+        """A proximity object (an index of :attr:`obj_kind`, or -1 for the outside of the
+        boundary) in words, counting from 1 as the world file's default names do:
+        ``"wall 3 (4, -3)-(4, 3)"``, ``"obstacle 1"``, ``"obstacle 'pillar'"``,
+        ``"moving obstacle 2 'cart'"``, ``"user body 1"``."""
+        n_b, n_obs = len(self.spec.boundary), len(self.spec.obstacles)
+        if obj == -1:
+            return "the outside of the boundary"
+        if not 0 <= obj < self.n_objects:
+            raise ValueError(f"no object {obj} in this environment (0 .. {self.n_objects - 1})")
+        if obj < n_b:
+            b = self.spec.boundary
+            (ax, ay), (bx, by) = b[obj], b[(obj + 1) % n_b]
+            return f"wall {obj + 1} ({ax:g}, {ay:g})-({bx:g}, {by:g})"
+        if obj < n_b + n_obs:
+            j = obj - n_b
+            names = self.spec.obstacle_names
+            name = names[j] if j < len(names) else ""
+            default = f"obstacle {j + 1}"
+            return default if name in ("", default) else f"obstacle {name!r}"
+        j = obj - n_b - n_obs
+        m = self.spec.moving_obstacles[j]
+        if m.motion == "user":
+            return m.name or "another user's body"
+        return f"moving obstacle {j + 1}" + (f" {m.name!r}" if m.name else "")
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:

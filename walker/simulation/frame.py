@@ -92,8 +92,20 @@ TRACE_COLUMNS = (
     "contact_body_static", "contact_body_moving", "contact_buffer", "contact_virtual_body",
     "contact_virtual_buffer",
 )
-"""Columns of a per-frame trace row; ``mode`` is 0 walk, 1 turn, 2 reset, 3 still; the
-``contact_*`` columns are pymunk's answers at the frame's end (1 or 0, :data:`CONTACT_NAMES`)."""
+"""Columns of a per-frame trace row (a trace file's columns, :attr:`walker.testing.Walked.trace`):
+
+* ``frame``, ``t_s``: the frame (from 0) and its time;
+* ``phys_x``, ``phys_y``, ``phys_heading_rad``, ``virt_x``, ``virt_y``, ``virt_heading_rad``: the
+  user's poses at the frame's end;
+* ``mode``: 0 walking, 1 turning on the spot, 2 resetting, 3 standing still;
+* ``g_r``, ``g_t``, ``curvature_rad_per_s``: the rotation and translation gains and the
+  curvature applied in the frame;
+* ``reset_started``: 1 if a reset starts at the frame's end;
+* ``contact_body_static``, ``contact_body_moving``, ``contact_buffer``,
+  ``contact_virtual_body``, ``contact_virtual_buffer``: pymunk's answers at the frame's end, 1 or
+  0 (:data:`CONTACT_NAMES`): the body circle overlaps a wall or static obstacle / a moving
+  obstacle or another user; the buffer circle touches anything; the same in the virtual world.
+"""
 
 
 @njit(cache=True)

@@ -111,6 +111,11 @@ class BatchSpace:
         self._id_rows: list[np.ndarray] = []  # table row of each sorted id
         self._static_ids: list[int] = []
         self._records: list[np.ndarray] = []
+        # what touches what, for diagnostics (touching): each shape's proximity object, and
+        # each slot's user bodies by role
+        self._shape_obj: dict[pymunk.Shape, int] = {}
+        self._user_bodies: dict[int, dict[Role, pymunk.Body]] = {}
+        self._n_static_objects = len(env.boundary) + len(env.obstacles)
         self._buf = pb.Buffer()
         self._arb = pb.Buffer()
         self._flags = pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
@@ -130,14 +135,17 @@ class BatchSpace:
         space.collision_persistence = 1
         edge_filter = pymunk.ShapeFilter(categories=_WALL_BIT, mask=_EDGE_BITS)
         solid_filter = pymunk.ShapeFilter(categories=_SOLID_BIT, mask=_INSIDE_BITS)
-        for ax, ay, bx, by in env.segs[: env.n_static_segs]:
+        for (ax, ay, bx, by), obj in zip(env.segs[: env.n_static_segs],
+                                    env.seg_obj[: env.n_static_segs], strict=True):
             shape = pymunk.Segment(space.static_body, (ax, ay), (bx, by), 0.0)
             shape.filter = edge_filter
             space.add(shape)
-        for piece in env.solid_pieces:
+            self._shape_obj[shape] = int(obj)
+        for piece, obj in zip(env.solid_pieces, env.solid_piece_objects, strict=True):
             shape = pymunk.Poly(space.static_body, [tuple(v) for v in piece], radius=0.0)
             shape.filter = solid_filter
             space.add(shape)
+            self._shape_obj[shape] = obj
         # pymunk iterates the static body too once shapes are attached to it; its row stays zero.
         bodies: dict[int, tuple[int, int, int]] = {space.static_body.id: (Role.STATIC, 0, -1)}
         for k, slot in enumerate(slots):
@@ -156,6 +164,7 @@ class BatchSpace:
                                                    mask=_WALL_BIT | edge))
                 space.add(body, shape)
                 bodies[body.id] = (role, slot, -1)
+                self._user_bodies.setdefault(slot, {})[role] = body
             for j, m in enumerate(env.moving_obstacles):
                 body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
                 verts = [tuple(v) for v in regular_polygon(0.0, 0.0, m.radius_m, m.sides)]
@@ -168,6 +177,7 @@ class BatchSpace:
                 shapes.append(fill)
                 for shape in shapes:
                     shape.sensor = True
+                    self._shape_obj[shape] = self._n_static_objects + j
                 space.add(body, *shapes)
                 bodies[body.id] = (Role.MOVING, slot, j)
         # Rows follow pymunk's native body order, so one batch call moves every body.
@@ -223,6 +233,21 @@ class BatchSpace:
                 _decode_arbiters(pairs, ids, rows, table.role, table.slot, np.uintp(static_id),
                                  *out)
         return out
+
+
+    def touching(self, slot: int) -> list[tuple[Role, int]]:
+        """What slot ``slot``'s user touches where the last step left it, by pymunk's shape query
+        (sensors make no arbiters of their own): pairs of
+        the user's shape (:attr:`Role.HULL`, :attr:`Role.BUFFER` or :attr:`Role.CENTRE`: the
+        centre is inside a solid) and the proximity object touched (an index of
+        ``Environment.obj_kind``, -1 for the outside of the boundary), sorted. For diagnostics
+        (:mod:`walker.testing`): the loop itself reads :meth:`contacts`."""
+        found: set[tuple[Role, int]] = set()
+        for role, body in self._user_bodies[slot].items():
+            (shape,) = body.shapes  # a query with its filter: the pairs the step tested
+            for hit in self._spaces[slot // SLOTS_PER_SPACE].shape_query(shape):
+                found.add((role, self._shape_obj[hit.shape]))
+        return sorted(found)
 
 
 _ARBITER_FIELDS = pb.ArbiterFields.BODY_A_ID | pb.ArbiterFields.BODY_B_ID

@@ -46,8 +46,8 @@ from walker.resets.base import ResetPolicy
 from walker.resets.escape import escape_directions, escape_lookahead_m, escape_margin_rad
 from walker.simulation import frame as K
 from walker.simulation import fused as F
-from walker.simulation.physics import BatchSpace, Contacts
-from walker.types import SimulationRules
+from walker.simulation.physics import BatchSpace, Contacts, Role
+from walker.types import ContactEvent, Pose, ResetEvent, SimulationRules
 from walker.world import Environment, ObjectKind, World
 
 if TYPE_CHECKING:  # controllers import walker; a runtime import here would be circular
@@ -60,6 +60,7 @@ PARKING_DISTANCE_M = 1000.0
 physical room's bounding box until the trial ends (docs/model.md#users)."""
 _FUSED_MAX_FRAMES = 100_000
 """Frames per call into the fused loop at most (an event or a contact usually comes first)."""
+_SHAPE_NAMES = {Role.HULL: "body", Role.BUFFER: "buffer", Role.CENTRE: "centre"}
 _CAUSE = {ObjectKind.WALL: 0, ObjectKind.OBSTACLE: 0, ObjectKind.MOVING: 1, ObjectKind.USER: 2}
 
 METRIC_FIELDS = (
@@ -132,6 +133,11 @@ class TrialResult:
     """(frames, len(TRACE_COLUMNS)) per-frame rows when tracing (see ``walker.simulation.frame``)."""
     moving_trace: dict[str, np.ndarray] | None = None
     """With tracing: ``{"physical"|"virtual": (frames, K, 2)}`` moving-obstacle centres."""
+    reset_events: tuple[ResetEvent, ...] | None = None
+    """With tracing: every reset, in order (where, against what, which way)."""
+    contact_events: tuple[ContactEvent, ...] | None = None
+    """With tracing: every contact pymunk reported at a frame's end (which of the user's shapes
+    touched which object, in which space), in frame order."""
 
     def __getattr__(self, name: str):
         if name in METRIC_FIELDS:  # trial.injected_translation_m and the like
@@ -406,6 +412,8 @@ class BatchSimulation:
         self._carry = None  # the previous trial's controller memory (controllers that carry it)
         self._traces: list[list[np.ndarray]] = [[] for _ in range(B)]
         self._mtraces: list[dict[str, list[np.ndarray]]] = [{} for _ in range(B)]
+        self._reset_log: list[list[ResetEvent]] = [[] for _ in range(B)]
+        self._contact_log: list[list[ContactEvent]] = [[] for _ in range(B)]
         self.obs = Observation(
             decide=readonly_view(self.decide),
             first_frame=readonly_view(self.first),
@@ -564,6 +572,8 @@ class BatchSimulation:
                                int(m.env.ring_off[m.env.n_static_rings]))
         self._traces[b] = []
         self._mtraces[b] = {"physical": [], "virtual": []}
+        self._reset_log[b] = []
+        self._contact_log[b] = []
         self.controller.start_trial(b)
         if self._carry is not None and getattr(self.controller, "carries_memory", False):
             self.controller.restore_memory(b, self._carry)
@@ -577,9 +587,10 @@ class BatchSimulation:
 
     def _result(self, b: int) -> TrialResult:
         trace = np.vstack(self._traces[b]) if self.options.trace and self._traces[b] else None
-        mt = None
+        mt = resets = contacts = None
         if self.options.trace:
             mt = {k: np.stack(v) for k, v in self._mtraces[b].items() if v}
+            resets, contacts = tuple(self._reset_log[b]), tuple(self._contact_log[b])
         return TrialResult(
             world=self.world.label, controller=self.controller.name,
             reset_policy=self.policy.name, path=int(self.path_index[b]), seed=self.seed,
@@ -591,7 +602,8 @@ class BatchSimulation:
             guarded_resets=int(self.guarded[b]),
             pause_releases=int(self.pm.released[b] + self.vm.released[b]),
             sim_time_s=float(self.frames[b] * self.dt), wall_time_s=float(self.wall[b]),
-            status=self.status[b], trace=trace, moving_trace=mt, users=self.users,
+            status=self.status[b], trace=trace, moving_trace=mt, reset_events=resets,
+            contact_events=contacts, users=self.users,
             user=int(self.user_index[b]), resets_static=int(self.by_cause[b, 0]),
             resets_moving=int(self.by_cause[b, 1]), resets_user=int(self.by_cause[b, 2]),
             metrics=self._metrics(b),
@@ -818,6 +830,7 @@ class BatchSimulation:
 
     def _start_resets(self, slots: np.ndarray) -> None:
         dirs = np.array(self.policy.directions(self.obs, slots), dtype=np.float64, order="C")
+        escaped_before = self.escaped[slots].copy()
         guarded = self.policy.guarded()
         if guarded is not None:
             self.guarded[slots] += np.asarray(guarded, dtype=np.bool_)
@@ -852,6 +865,13 @@ class BatchSimulation:
             kind = env.obj_kind[obj]
             dyn[i] = kind >= ObjectKind.MOVING  # a moving obstacle or another user
             self.by_cause[b, _CAUSE[int(kind)]] += 1
+            if self.options.trace:
+                x, y, h = (float(v) for v in self.phys[b])
+                self._reset_log[b].append(ResetEvent(
+                    frame=int(self.frames[b]) - 1, physical_pose=Pose(x_m=x, y_m=y, heading_rad=h),
+                    trigger=int(obj),
+                    direction_rad=math.atan2(dirs[i, 1], dirs[i, 0]),
+                    escaped=bool(self.escaped[b] > escaped_before[i])))
         K.start_resets(
             slots, dirs, self.phys, self.virt, self.queue, self.q_pos, self.q_len, self.mode,
             self.reset_timer, self.reset_gain, self.reset_turn, self._freeze, self.resets,
@@ -908,6 +928,11 @@ class BatchSimulation:
             else:
                 g = (self.reset_gain[b], 1.0, 0.0)
             f = self.frames[b] - 1
+            if self.contact[b].any():  # which objects: pymunk's shape queries
+                for name, space in (("physical", self.phys_space), ("virtual", self.virt_space)):
+                    for role, obj in space.touching(int(b)):
+                        self._contact_log[b].append(ContactEvent(
+                            frame=int(f), space=name, shape=_SHAPE_NAMES[role], obj=obj))
             self._traces[b].append(np.array([
                 f, f * self.dt, *self.phys[b], *self.virt[b], code, *g, float(self.start[b]),
                 *self.contact[b],
