@@ -401,7 +401,7 @@ def _cmd_validate(args) -> int:
             with no_imports() as code:  # validation runs no code a file names
                 _validate_one(path)
         except WalkerError as e:
-            print(f"walker: error: {e}", file=sys.stderr)
+            print(f"walker: error: {e}".replace("\n", "\nwalker: error: "), file=sys.stderr)
             status = EXIT_USAGE
         else:
             names = ", ".join(dict.fromkeys(code))
@@ -502,7 +502,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return _commands()[args.command](args)
     except WalkerError as e:
-        print(f"walker: error: {e}", file=sys.stderr)
+        print(f"walker: error: {e}".replace("\n", "\nwalker: error: "), file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:  # the output went to a closed pipe (e.g. '| head'): nothing to say
         sys.stderr.close()
