@@ -23,13 +23,14 @@ def test_validate_bundled_worlds(capsys):
     assert out == [f"OK {w}" for w in WORLDS]
 
 
-def test_validate_broken_world_one_line(tmp_path, capsys):
+def test_validate_broken_world_one_line_per_mistake(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text("schema: 1\nphysical:\n  boundary: [[0, 0], [1, 0]]\nvirtual: {}\n")
     assert main(["validate", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1
+    assert len(err) == 2
     assert err[0].startswith(f"walker: error: {bad}:3 physical.boundary")
+    assert err[1] == f"walker: error: {bad}:4 virtual: missing required key 'boundary'"
 
 
 def test_validate_unknown_controller_in_world(tmp_path, capsys):

@@ -147,8 +147,8 @@ WORLD_CASES: dict[str, Case] = {
     "user-scalar": Case(OK + "user: fast\n", ":6 user", "expected a mapping, got 'fast'"),
     "radius-list": Case(OK + "user: {radius_m: [0.5]}\n", ":6 user.radius_m", "got a list of 1 "
                         "item"),
-    "radius-quoted": Case(OK + "user: {radius_m: '0.5'}\n", ":6 user.radius_m", "expected a number "
-                          "in (0, inf), got '0.5'"),
+    "radius-quoted": Case(OK + "user: {radius_m: '0.5'}\n", ":6 user.radius_m", "radius_m is the "
+                          "string '0.5' (quoted); write 0.5 without quotes"),
     "radius-null": Case(OK + "user: {radius_m: ~}\n", ":6 user.radius_m", "got null"),
     "sides-fraction": Case(MO + "{radius_m: 0.5, motion: trajectory, trajectory: t.csv, sides: "
                            "7.5}\n", ":7 virtual.moving_obstacles[0].sides", "expected an integer "

@@ -167,6 +167,7 @@ def test_failure_messages_say_what_touched_what_where_and_when():
     (lambda: wt.walk(ROOM, wt.forward(1), physical=(0, 0, 0), controller="nonesuch"),
      "nonesuch"),
     (lambda: wt.box_world(0, 3), "width_m"),
+    (lambda: wt.walk("exp4", wt.forward(1), physical=(0, 0, 0)), "moved by the orca path model"),
 ])
 def test_bad_input_gets_a_clear_error(call, error):
     with pytest.raises((ValueError, TypeError, walker.WalkerError), match=error):

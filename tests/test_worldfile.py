@@ -281,7 +281,8 @@ CASES = [
      r"a string of 5 characters: not a world file"),
     ("syntax", "schema: 1\nphysical:\n  boundary: [[0, 0], [1, 0]\nvirtual: {}\n", None,
      r"bad\.yaml:4: not valid YAML"),
-    ("tab-indent", "schema: 1\nphysical:\n\tboundary: []\n", None, r"bad\.yaml:3: not valid YAML"),
+    ("tab-indent", "schema: 1\nphysical:\n\tboundary: []\n", None,
+     r"bad\.yaml:3: a tab in the indentation \(YAML allows only spaces\)$"),
     ("non-utf8", b"schema: 1\nname: caf\xe9\n", None, r"bad\.yaml:2: not UTF-8 text: byte 0xe9"),
     ("binary", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", None, r"bad\.yaml:1: not UTF-8 text"),
     ("nul", "schema: 1\nname: a\x00b\n", None, r"bad\.yaml:2: not valid YAML: unacceptable "
@@ -357,7 +358,8 @@ CASES = [
     ("true-is-not-a-number", OK + "user:\n  radius_m: true\n", None,
      r"bad\.yaml:7 user\.radius_m: expected a number in \(0, inf\), got True"),
     ("quoted-number", OK + "user:\n  radius_m: '0.5'\n", None,
-     r"bad\.yaml:7 user\.radius_m: expected a number in \(0, inf\), got '0\.5'"),
+     r"bad\.yaml:7 user\.radius_m: radius_m is the string '0\.5' \(quoted\); write 0\.5 without "
+     r"quotes$"),
     ("word-for-number", OK + "user:\n  radius_m: big\n", None,
      r"bad\.yaml:7 user\.radius_m: expected a number in \(0, inf\), got 'big'"),
     ("null-for-number", OK + "user:\n  radius_m:\n", None,
@@ -422,7 +424,7 @@ CASES = [
      r"bad\.yaml:7 physical\.obstacles\[1\]\.vertices\[2\]: expected a vertex \[x, y\]"),
     ("obstacle-scalar", PHYS + "  obstacles: [5]\n" + VIRT, None,
      r"bad\.yaml:4 physical\.obstacles\[0\]: expected an obstacle \(a list of \[x, y\] vertices "
-     r"or a mapping \{name, vertices\}\), got 5"),
+     r"or a mapping \{name, vertices\} or \{name, circle\}\), got 5"),
     ("obstacles-null", PHYS + "  obstacles:\n" + VIRT, None,
      r"bad\.yaml:4 physical\.obstacles: expected a list of obstacles.*got null"),
     # -- obstacles against the boundary and each other
@@ -680,7 +682,8 @@ def test_missing_file_directory_and_huge_file(tmp_path):
 
 
 def test_string_source_defaults():
-    with pytest.raises(WorldError, match=r"^<world>:1: missing required key 'physical'$"):
+    with pytest.raises(WorldError, match=r"^<world>:1: missing required key 'physical'\n"
+                       r"<world>:1: missing required key 'virtual'$"):
         loads_world("schema: 1\n")
 
 

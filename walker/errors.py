@@ -1,14 +1,15 @@
 """walker's error family.
 
-Every error a user can cause is a :class:`WalkerError`; the command line prints its message as one
-line and exits with status 2 (never a traceback). Errors about a world file name the file, the line,
-the key path and the reason (docs/world-format.md#errors).
+Every error a user can cause is a :class:`WalkerError`; the command line prints each line of its
+message after ``walker: error:`` and exits with status 2 (never a traceback). Errors about a world
+file name the file, the line, the key path and the reason, one line per mistake
+(docs/world-format.md#errors).
 """
 
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 __all__ = [
@@ -18,7 +19,11 @@ __all__ = [
     "SamplingError",
     "DependencyNotInstalled",
     "suggest",
+    "MAX_PROBLEMS_SHOWN",
 ]
+
+MAX_PROBLEMS_SHOWN = 20
+"""Most mistakes one :class:`WorldError`'s message lists (then ``... and N more``)."""
 
 
 class WalkerError(Exception):
@@ -28,7 +33,10 @@ class WalkerError(Exception):
 class WorldError(WalkerError, ValueError):
     """A world file (or world mapping) is malformed or describes an impossible world.
 
-    ``str(error)`` is ``"FILE:LINE KEY.PATH: reason"``; the parts are also attributes.
+    ``str(error)`` is ``"FILE:LINE KEY.PATH: reason"``; the parts are also attributes. A file with
+    several independent mistakes raises one error (:meth:`combine`) whose message has a line per
+    mistake (at most :data:`MAX_PROBLEMS_SHOWN`, then ``... and N more``); ``problems`` holds
+    them all, each a one-line WorldError, and the attributes are those of the first.
     """
 
     def __init__(
@@ -43,10 +51,26 @@ class WorldError(WalkerError, ValueError):
         self.path = None if path is None else str(path)
         self.line = line
         self.key = key
+        self.problems: tuple[WorldError, ...] = (self,)
         super().__init__(self._format())
 
+    @classmethod
+    def combine(cls, problems: Sequence[WorldError]) -> WorldError:
+        """One error for ``problems`` (in order): the error itself if there is one."""
+        if len(problems) == 1:
+            return problems[0]
+        first = problems[0]
+        error = cls(first.reason, path=first.path, line=first.line, key=first.key)
+        error.problems = tuple(problems)
+        lines = [p._format() for p in problems[:MAX_PROBLEMS_SHOWN]]
+        if len(problems) > MAX_PROBLEMS_SHOWN:
+            lines.append(f"... and {len(problems) - MAX_PROBLEMS_SHOWN} more")
+        error.args = ("\n".join(lines),)
+        return error
+
     def __reduce__(self):  # keep the fields through pickling (worker processes, Dask)
-        return (_world_error, (self.reason, self.path, self.line, self.key))
+        more = self.problems if len(self.problems) > 1 else ()
+        return (_world_error, (self.reason, self.path, self.line, self.key, more))
 
     def _format(self) -> str:
         where = self.path or "<world>"
@@ -57,7 +81,10 @@ class WorldError(WalkerError, ValueError):
         return f"{where}: {self.reason}"
 
 
-def _world_error(reason: str, path: str | None, line: int | None, key: str | None) -> WorldError:
+def _world_error(reason: str, path: str | None, line: int | None, key: str | None,
+                 problems: Sequence[WorldError] = ()) -> WorldError:
+    if problems:
+        return WorldError.combine(problems)
     return WorldError(reason, path=path, line=line, key=key)
 
 

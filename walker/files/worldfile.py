@@ -140,6 +140,7 @@ _TOP_KEYS = ("schema", "name", "description", "physical", "virtual", "user", "pa
              "simulation", "controllers", "resets")
 _ENV_KEYS = ("boundary", "obstacles", "moving_obstacles", "center")
 _ENV_FILE_KEYS = ("schema", "name", "description", "environment")
+_OBSTACLE = "a list of [x, y] vertices or a mapping {name, vertices} or {name, circle}"
 MAX_INCLUDE_DEPTH = 8
 _CHECK = "<check of "  # the source name of load_environment's one-environment world
 """Most environment files one ``include`` may chain through (a file that includes a file ...)."""
@@ -271,63 +272,92 @@ class WorldReader(GeometryReader):
         return merged
 
     def world(self, root: Node | None, default_name: str, source: Path | None) -> World:
+        """The world of a file's tree; all its independent mistakes are raised as one error."""
+        return self.collected(lambda: self._world(root, default_name, source))
+
+    def _world(self, root: Node | None, default_name: str, source: Path | None) -> World:
         if root is None:
             self.fail(None, None, "the file is empty; expected a mapping with 'schema: 1', "
                       "'physical' and 'virtual'")
         top = self.top_mapping(root, _TOP_KEYS, "a world file", "schema, physical, virtual")
         if "schema" not in top:
-            self.fail(root, None, f"missing required key 'schema' (expected 'schema: "
+            self.note(root, None, f"missing required key 'schema' (expected 'schema: "
                       f"{SCHEMA_VERSION}')")
-        snode = top["schema"][1]
-        v = self.scalar(snode, "schema") if snode.kind == "scalar" else None
-        if not isinstance(v, int) or isinstance(v, bool):
-            self.fail(snode, "schema", f"expected the integer {SCHEMA_VERSION}, "
-                      f"got {describe(snode)}")
-        if v != SCHEMA_VERSION:
-            self.fail(snode, "schema", f"unsupported schema version {v}; expected "
-                      f"{SCHEMA_VERSION} (the only version this walker reads)")
-        self.mapping(root, "", _TOP_KEYS, required=("physical", "virtual"))
+        else:
+            snode = top["schema"][1]
+            v = self.scalar(snode, "schema") if snode.kind == "scalar" else None
+            if not isinstance(v, int) or isinstance(v, bool):
+                self.note(snode, "schema", f"expected the integer {SCHEMA_VERSION}, "
+                          f"got {describe(snode)}")
+            elif v != SCHEMA_VERSION:  # the rest is another format: its keys are not mistakes
+                self.problems.clear()
+                self.fail(snode, "schema", f"unsupported schema version {v}; expected "
+                          f"{SCHEMA_VERSION} (the only version this walker reads)")
+        for key in ("physical", "virtual"):
+            if key not in top:
+                self.note(root, None, f"missing required key {key!r}")
         name = default_name
         if "name" in top:
-            name = self.string(top["name"][1], "name")
+            with self.branch():
+                name = self.string(top["name"][1], "name")
         description = ""
         if "description" in top:
-            description = self.string(top["description"][1], "description", empty=True)
-        user = self.user(top["user"][1] if "user" in top else None)
-        path, file_pts = self.path(top["path"][1] if "path" in top else None)
+            with self.branch():
+                description = self.string(top["description"][1], "description", empty=True)
+        user = self.attempt(self.user, top["user"][1] if "user" in top else None)
+        got = self.attempt(self.path, top["path"][1] if "path" in top else None)
+        path, file_pts = got if got is not None else (None, None)
         envs = {}
         for key in ("physical", "virtual"):
+            if key not in top:
+                continue
             knode, vnode = top[key]
-            vnode = self.resolve_include(vnode, key)
-            try:
-                envs[key] = self.environment(knode, vnode, key, user, path.model)
-            except shapely.errors.ShapelyError as e:  # pragma: no cover - GEOS robustness
-                self.fail(knode, key, f"geometry error: {e}")
-        pnode = top.get("path", (None, None))[1]
-        if file_pts is not None and file_pts[0] == "replay":
-            self.check_replay(top["virtual"][0], pnode, envs["virtual"][1], user, path, *file_pts[1:])
-        elif file_pts is not None:
-            self.check_path_file(envs["virtual"][1], *file_pts)
-        if path.model == "waypoints":
-            self.check_leg_room(top["virtual"][0], pnode, envs["virtual"][1], user, path)
-            if path.params["rng"] == "c_rand":
-                self.check_c_rand(top["path"][1], envs)
-        if path.model in OPENRDW_PATH_PARAMS:
-            self.check_openrdw_room(top["virtual"][0], pnode, envs["virtual"][1], user, path)
-        if path.start:
-            self.check_starts(pnode, path, envs, user)
+            with self.branch():
+                vnode = self.resolve_include(vnode, key)
+                try:
+                    env = self.environment(knode, vnode, key, user, path)
+                except shapely.errors.ShapelyError as e:  # pragma: no cover - GEOS robustness
+                    self.fail(knode, key, f"geometry error: {e}")
+                if env is not None:
+                    envs[key] = env
+        if user is not None and path is not None and len(envs) == 2:
+            self.across(top, user, path, file_pts, envs)
         controllers = MappingProxyType({})
         if "controllers" in top:
-            controllers = self.controllers(top["controllers"][1])
+            controllers = self.attempt(self.controllers, top["controllers"][1])
         resets = MappingProxyType({})
         if "resets" in top:
-            resets = self.resets(top["resets"][1])
-        rules = self.simulation(top["simulation"][1] if "simulation" in top else None)
+            resets = self.attempt(self.resets, top["resets"][1])
+        rules = self.attempt(self.simulation, top["simulation"][1] if "simulation" in top else None)
+        self.halt()
         return World.from_specs(
             envs["physical"][0], envs["virtual"][0], user=user, path=path,
             controllers=controllers, resets=resets, rules=rules, name=name, source=source,
             description=description,
         )
+
+    def across(self, top: dict, user: UserSpec, path: PathSpec, file_pts, envs: dict) -> None:
+        """The checks that need the user, the path and both environments (each on its own)."""
+        pnode = top.get("path", (None, None))[1]
+        vnode = top["virtual"][0]
+        free = envs["virtual"][1]
+        with self.branch():
+            if file_pts is not None and file_pts[0] == "replay":
+                self.check_replay(vnode, pnode, free, user, path, *file_pts[1:])
+            elif file_pts is not None:
+                self.check_path_file(free, *file_pts)
+        if path.model == "waypoints":
+            with self.branch():
+                self.check_leg_room(vnode, pnode, free, user, path)
+            if path.params["rng"] == "c_rand":
+                with self.branch():
+                    self.check_c_rand(pnode, envs)
+        if path.model in OPENRDW_PATH_PARAMS:
+            with self.branch():
+                self.check_openrdw_room(vnode, pnode, free, user, path)
+        if path.start:
+            with self.branch():
+                self.check_starts(pnode, path, envs, user)
 
     def check_c_rand(self, node: Node, envs: dict) -> None:
         """``path.rng: c_rand`` draws the authors' samplers, which know static geometry only."""
@@ -412,13 +442,12 @@ class WorldReader(GeometryReader):
         if node is None:
             return SimulationRules()
         m = self.mapping(node, "simulation", SIMULATION_PARAMS)
-        v = {k: self.param(SIMULATION_PARAMS[k], vnode, f"simulation.{k}")
-             for k, (_, vnode) in m.items()}
+        v = self.params(SIMULATION_PARAMS, m, "simulation")
         rules = SimulationRules(**v)
         if rules.body:
             for k, ok in (("facing_normal", rules.corner_normal), ("reset_escape", rules.reset_escape)):
                 if not ok:
-                    self.fail(m[k][1], f"simulation.{k}", f"contact 'body' needs facing_normal "
+                    self.note(m[k][1], f"simulation.{k}", f"contact 'body' needs facing_normal "
                               "'corner' and reset_escape true (otherwise a user beside a corner "
                               f"can be trapped), got {k}: {show(v[k])}; use contact: centre for "
                               "the authors' rules")
@@ -437,26 +466,27 @@ class WorldReader(GeometryReader):
             # a module:Class policy's parameters are checked when a run builds it
             table = None if is_import_path(name) else RESET_POLICIES[name].PARAMS
             origin = {"": self.origin(knode, rk)}
-            params: dict[str, Scalar] = {}
-            for p, (_, pnode) in self.mapping(vnode, rk, table).items():
+            with self.branch():
+                pairs = self.mapping(vnode, rk, table)
                 if table is None:
-                    if pnode.kind != "scalar":
-                        self.fail(pnode, f"{rk}.{p}", "expected a scalar (a number, true/false "
-                                  f"or a string), got {describe(pnode)}")
-                    params[p] = self.scalar(pnode, f"{rk}.{p}")
+                    params = {}
+                    for p, (_, pnode) in pairs.items():
+                        if pnode.kind != "scalar":
+                            self.fail(pnode, f"{rk}.{p}", "expected a scalar (a number, "
+                                      f"true/false or a string), got {describe(pnode)}")
+                        params[p] = self.scalar(pnode, f"{rk}.{p}")
                 else:
-                    params[p] = self.param(table[p], pnode, f"{rk}.{p}")
-                origin[p] = self.origin(pnode, f"{rk}.{p}")
-            out[name] = ResetSetting(name=name, params=MappingProxyType(params),
-                                     origin=MappingProxyType(origin))
+                    params = self.params(table, pairs, rk)
+                origin |= {p: self.origin(pnode, f"{rk}.{p}") for p, (_, pnode) in pairs.items()}
+                out[name] = ResetSetting(name=name, params=MappingProxyType(params),
+                                         origin=MappingProxyType(origin))
         return MappingProxyType(out)
 
     def user(self, node: Node | None) -> UserSpec:
         v = {name: p.default for name, p in USER_PARAMS.items()}
         if node is not None:
             m = self.mapping(node, "user", USER_PARAMS)
-            for k, (_, vnode) in m.items():
-                v[k] = self.param(USER_PARAMS[k], vnode, f"user.{k}")
+            v |= self.params(USER_PARAMS, m, "user")
             per_frame = v["turn_speed_deg_per_s"] * v["timestep_s"]
             if per_frame > 360.0:
                 k = "turn_speed_deg_per_s" if "turn_speed_deg_per_s" in m else "timestep_s"
@@ -477,16 +507,19 @@ class WorldReader(GeometryReader):
         if "model" in m:
             model = self.param(_PATH_MODEL, m["model"][1], "path.model")
         table = PATH_MODEL_PARAMS[model]
-        for k, (knode, _) in m.items():
-            if k not in ("model", "start") and k not in table:
-                owner = [n for n, t in PATH_MODEL_PARAMS.items() if k in t]
-                hint = (f" ({k!r} is a parameter of path model {owner[0]!r})" if owner
-                        else suggest(k, ("model", *table)))
-                self.fail(knode, f"path.{k}", f"unknown key {show(k)} for path model {model!r}{hint}")
+        with self.branch() as keys:
+            for k, (knode, _) in m.items():
+                if k not in ("model", "start") and k not in table:
+                    owner = [n for n, t in PATH_MODEL_PARAMS.items() if k in t]
+                    hint = (f" ({k!r} is a parameter of path model {owner[0]!r})" if owner
+                            else suggest(k, ("model", *table)))
+                    self.note(knode, f"path.{k}", f"unknown key {show(k)} for path model "
+                              f"{model!r}{hint}")
+        with self.branch() as starts:
+            start, per_path = self.path_start(m["start"][1]) if "start" in m else ((), False)
         params = {name: p.default for name, p in table.items()}
-        for k, (_, vnode) in m.items():
-            if k not in ("model", "start"):
-                params[k] = self.param(table[k], vnode, f"path.{k}")
+        params |= self.params(table, m, "path")
+        self.settle(keys, starts)
         for lo, hi in (("min_distance_m", "max_distance_m"), ("min_leg_m", "max_leg_m")):
             if lo in params and params[lo] > params[hi]:
                 k = lo if lo in m else hi
@@ -521,7 +554,6 @@ class WorldReader(GeometryReader):
             resolved, pts, rows = self.path_file(fnode, "path.file", "path file")
             params["file"] = str(resolved)
             file_pts = (fnode, pts, rows)
-        start, per_path = self.path_start(m["start"][1]) if "start" in m else ((), False)
         recorded = None
         if file_pts is not None and file_pts[0] == "replay":
             recorded = frozen_array(np.column_stack([file_pts[2], file_pts[3]]), shape_tail=(3,))
@@ -538,23 +570,35 @@ class WorldReader(GeometryReader):
         if not items:
             self.fail(node, "path.start", "expected at least one start pose")
         out = []
-        for i, item in enumerate(items):
-            key = "path.start" if node.kind == "map" else f"path.start[{i}]"
+        with self.branch() as part:
+            for i, item in enumerate(items):
+                key = "path.start" if node.kind == "map" else f"path.start[{i}]"
+                with self.branch():
+                    out.append(self.start_pose(item, key))
+        self.settle(part)
+        return tuple(out), node.kind != "map"
+
+    def start_pose(self, item: Node, key: str) -> StartPose:
+        """One ``{physical: [x, y, heading_deg], virtual: [...]}`` of ``path.start``."""
+        with self.branch() as keys:
             m = self.mapping(item, key, ("physical", "virtual"))
-            if not m:
-                self.fail(item, key, "expected a physical or a virtual pose (or both)")
-            poses = {}
+        self.settle(keys)
+        if not m:
+            self.fail(item, key, "expected a physical or a virtual pose (or both)")
+        poses = {}
+        with self.branch() as part:
             for env, (_, pnode) in m.items():
                 pkey = f"{key}.{env}"
-                if pnode.kind != "seq" or len(pnode.items) != 3:
-                    self.fail(pnode, pkey, f"expected a pose [x, y, heading_deg] of three "
-                              f"numbers, got {describe(pnode)}")
-                x, y = self.point(Node(kind="seq", line=pnode.line, items=pnode.items[:2]),
-                                  pkey)
-                h = self.param(_HEADING, pnode.items[2], f"{pkey}[2]")
-                poses[env] = Pose(x_m=x, y_m=y, heading_rad=math.radians(h))
-            out.append(StartPose(**poses))
-        return tuple(out), node.kind != "map"
+                with self.branch():
+                    if pnode.kind != "seq" or len(pnode.items) != 3:
+                        self.fail(pnode, pkey, f"expected a pose [x, y, heading_deg] of three "
+                                  f"numbers, got {describe(pnode)}")
+                    x, y = self.point(Node(kind="seq", line=pnode.line, items=pnode.items[:2]),
+                                      pkey)
+                    h = self.param(_HEADING, pnode.items[2], f"{pkey}[2]")
+                    poses[env] = Pose(x_m=x, y_m=y, heading_rad=math.radians(h))
+        self.settle(part)
+        return StartPose(**poses)
 
     def check_starts(self, pnode: Node, path: PathSpec, envs: dict, user: UserSpec) -> None:
         """Every fixed start keeps the body inside its environment's free space: inside the
@@ -587,51 +631,82 @@ class WorldReader(GeometryReader):
                               f"{d:.3g} m from a wall or obstacle; the body (radius "
                               f"{user.radius_m:g} m) must fit there")
 
-    def environment(self, knode: Node, node: Node, key: str, user: UserSpec, model: str):
+    def environment(self, knode: Node, node: Node, key: str, user: UserSpec | None,
+                    path: PathSpec | None):
+        """``(spec, free space)`` of ``physical`` or ``virtual``; None if it had a mistake (the
+        checks that need ``user`` and ``path`` are skipped without them)."""
         m = self.mapping(node, key, _ENV_KEYS, required=("boundary",))
-        boundary = self.ring(m["boundary"][1], f"{key}.boundary")
-        bpoly = Polygon(boundary)
+        with self.branch() as outline:
+            boundary = self.ring(m["boundary"][1], f"{key}.boundary")
         rings, names, polys, where = [], [], [], []
-        seen: dict[str, str] = {}
+        parts = [outline]
         if "obstacles" in m:
-            onode = m["obstacles"][1]
-            what = "obstacles (each a list of [x, y] vertices or a mapping {name, vertices})"
-            for i, item in enumerate(self.seq(onode, f"{key}.obstacles", what)):
+            with self.branch() as part:
+                items = self.seq(m["obstacles"][1], f"{key}.obstacles", f"obstacles (each "
+                                 f"{_OBSTACLE})")
+            parts.append(part)
+            seen: dict[str, str] = {}
+            for i, item in enumerate(items if part.ok else ()):
                 okey = f"{key}.obstacles[{i}]"
-                name = f"obstacle {i + 1}"
-                if item.kind == "map":
-                    om = self.mapping(item, okey, ("name", "vertices"), required=("vertices",))
-                    if "name" in om:
-                        name = self.string(om["name"][1], f"{okey}.name")
-                    vnode, vkey = om["vertices"][1], f"{okey}.vertices"
-                elif item.kind == "seq":
-                    vnode, vkey = item, okey
-                else:
-                    self.fail(item, okey, "expected an obstacle (a list of [x, y] vertices or a "
-                              f"mapping {{name, vertices}}), got {describe(item)}")
-                if name in seen:
-                    self.fail(item, okey, f"duplicate obstacle name {show(name)} (also "
-                              f"{seen[name]})")
-                seen[name] = okey
-                rings.append(self.ring(vnode, vkey))
-                polys.append(Polygon(rings[-1]))
-                names.append(name)
-                where.append((item, okey))
-        self.check_obstacles(key, bpoly, polys, names, where)
+                with self.branch() as part:
+                    name, ring = self.obstacle(item, okey, f"obstacle {i + 1}")
+                    if name in seen:
+                        self.fail(item, okey, f"duplicate obstacle name {show(name)} (also "
+                                  f"{seen[name]})")
+                    seen[name] = okey
+                    rings.append(ring)
+                    polys.append(Polygon(ring))
+                    names.append(name)
+                    where.append((item, okey))
+                parts.append(part)
+        self.settle(outline)
+        bpoly = Polygon(boundary)
+        with self.branch() as part:
+            self.check_obstacles(key, bpoly, polys, names, where)
+        self.settle(*parts, part)  # the free space below needs every obstacle right
         free = bpoly.difference(shapely.union_all(polys)) if polys else bpoly
         shapely.prepare(free)
-        self.check_fit(knode, key, bpoly, free, user)
+        if user is not None:
+            with self.branch() as fits:
+                self.check_fit(knode, key, bpoly, free, user)
+            parts.append(fits)
         center = None
         if "center" in m:
-            center = self.center(m["center"][1], key, free)
+            with self.branch() as part:
+                center = self.center(m["center"][1], key, free)
+            parts.append(part)
         moving = ()
-        if "moving_obstacles" in m:
-            moving = self.moving(m["moving_obstacles"][1], key, free, user, model)
+        if "moving_obstacles" in m and user is not None and path is not None and fits.ok:
+            with self.branch() as part:
+                moving = self.moving(m["moving_obstacles"][1], key, free, user, path.model)
+            parts.append(part)
+        self.settle(*parts)
         spec = EnvironmentSpec(boundary=frozen_array(boundary),
                                obstacles=tuple(frozen_array(r) for r in rings),
                                moving_obstacles=moving, obstacle_names=tuple(names),
                                center=center)
         return spec, free
+
+    def obstacle(self, item: Node, key: str, name: str) -> tuple[str, np.ndarray]:
+        """A static obstacle's name (``name`` if it has none) and counter-clockwise ring."""
+        if item.kind == "seq":
+            return name, self.ring(item, key)
+        if item.kind != "map":
+            self.fail(item, key, f"expected an obstacle ({_OBSTACLE}), got {describe(item)}")
+        m = self.mapping(item, key, ("name", "vertices", "circle"))
+        if "vertices" not in m and "circle" not in m:
+            self.fail(item, key, "missing required key 'vertices' (or 'circle', for a round "
+                      "obstacle)")
+        if "vertices" in m and "circle" in m:
+            self.fail(item, key, "expected 'vertices' or 'circle', not both")
+        with self.branch() as named:
+            if "name" in m:
+                name = self.string(m["name"][1], f"{key}.name")
+        shape = "vertices" if "vertices" in m else "circle"
+        read = self.ring if shape == "vertices" else self.circle
+        ring = read(m[shape][1], f"{key}.{shape}")
+        self.settle(named)
+        return name, ring
 
     def center(self, node: Node, env: str, free) -> tuple[float, float]:
         """``center: [x, y]``: a point of the free space (not on or inside a wall or obstacle)."""
@@ -651,46 +726,47 @@ class WorldReader(GeometryReader):
         longest = 0  # frames of the longest trajectory so far
         for i, item in enumerate(self.seq(node, f"{env}.moving_obstacles", "moving obstacles")):
             k = f"{env}.moving_obstacles[{i}]"
-            m = self.mapping(item, k, _MOVING_KEYS, required=("radius_m", "motion"))
-            v = {n: p.default for n, p in MOVING_OBSTACLE_PARAMS.items()}
-            for n, (_, vnode) in m.items():
-                if n in MOVING_OBSTACLE_PARAMS:
-                    v[n] = self.param(MOVING_OBSTACLE_PARAMS[n], vnode, f"{k}.{n}")
-            for n, (knode, _) in m.items():
-                if n in _MOTION_ONLY and v["motion"] not in _MOTION_ONLY[n]:
-                    self.fail(knode, f"{k}.{n}", f"{n!r} is not used with motion "
-                              f"{v['motion']!r} (only with motion "
-                              f"{' or '.join(map(repr, _MOTION_ONLY[n]))})")
-            for n in _MOTION_NEEDS[v["motion"]]:
-                if n not in m:
-                    self.fail(item, k, f"missing required key {n!r} (needed by motion "
-                              f"{v['motion']!r})")
-            traj = self.trajectory(m, k, v, env, free, user, model)
-            if traj is not None:
-                traj = frozen_array(traj)  # one read-only array, shared by the copies of count
-                longest = max(longest, len(traj))
-            n = len(out) + v["count"]
-            if n * longest > MAX_MOVING_FRAMES:  # the simulator pads every track to the longest
-                cnode, ckey = (m["count"][1], f"{k}.count") if "count" in m else (item, k)
-                self.fail(cnode, ckey, f"{n} moving obstacles in {env} with trajectories of up to "
-                          f"{longest} frames make {n * longest} frames (obstacles × longest "
-                          f"trajectory); expected at most {MAX_MOVING_FRAMES}: fewer obstacles "
-                          "(count) or shorter trajectories")
-            base = self.string(m["name"][1], f"{k}.name") if "name" in m else ""
-            for c in range(1, v["count"] + 1):
-                if base:
-                    name = base if v["count"] == 1 else f"{base}-{c}"
-                else:
-                    name = f"moving obstacle {len(out) + 1}"
-                if name in used:
-                    self.fail(m["name"][1] if "name" in m else item, k,
-                              f"duplicate moving obstacle name {show(name)} (also {used[name]})")
-                used[name] = k
-                out.append(MovingObstacleSpec(
-                    radius_m=v["radius_m"], sides=v["sides"],
-                    motion="orca" if traj is None else "trajectory",
-                    trajectory=traj,
-                    loop=traj is not None and v["loop"], name=name))
+            with self.branch():
+                m = self.mapping(item, k, _MOVING_KEYS, required=("radius_m", "motion"))
+                v = {n: p.default for n, p in MOVING_OBSTACLE_PARAMS.items()}
+                v |= self.params(MOVING_OBSTACLE_PARAMS, m, k)
+                with self.branch() as keys:
+                    for n, (knode, _) in m.items():
+                        if n in _MOTION_ONLY and v["motion"] not in _MOTION_ONLY[n]:
+                            self.note(knode, f"{k}.{n}", f"{n!r} is not used with motion "
+                                      f"{v['motion']!r} (only with motion "
+                                      f"{' or '.join(map(repr, _MOTION_ONLY[n]))})")
+                    for n in _MOTION_NEEDS[v["motion"]]:
+                        if n not in m:
+                            self.note(item, k, f"missing required key {n!r} (needed by motion "
+                                      f"{v['motion']!r})")
+                self.settle(keys)
+                traj = self.trajectory(m, k, v, env, free, user, model)
+                if traj is not None:
+                    traj = frozen_array(traj)  # one read-only array, shared by the copies of count
+                    longest = max(longest, len(traj))
+                n = len(out) + v["count"]
+                if n * longest > MAX_MOVING_FRAMES:  # the simulator pads every track to the longest
+                    cnode, ckey = (m["count"][1], f"{k}.count") if "count" in m else (item, k)
+                    self.fail(cnode, ckey, f"{n} moving obstacles in {env} with trajectories of up "
+                              f"to {longest} frames make {n * longest} frames (obstacles × "
+                              f"longest trajectory); expected at most {MAX_MOVING_FRAMES}: fewer "
+                              "obstacles (count) or shorter trajectories")
+                base = self.string(m["name"][1], f"{k}.name") if "name" in m else ""
+                for c in range(1, v["count"] + 1):
+                    if base:
+                        name = base if v["count"] == 1 else f"{base}-{c}"
+                    else:
+                        name = f"moving obstacle {len(out) + 1}"
+                    if name in used:
+                        self.fail(m["name"][1] if "name" in m else item, k, f"duplicate moving "
+                                  f"obstacle name {show(name)} (also {used[name]})")
+                    used[name] = k
+                    out.append(MovingObstacleSpec(
+                        radius_m=v["radius_m"], sides=v["sides"],
+                        motion="orca" if traj is None else "trajectory",
+                        trajectory=traj,
+                        loop=traj is not None and v["loop"], name=name))
         return tuple(out)
 
     def trajectory(self, m: dict, k: str, v: dict, env: str, free, user: UserSpec,
@@ -729,36 +805,43 @@ class WorldReader(GeometryReader):
                       "expected a shorter polyline or a higher speed")
         return sample_polyline(pts, step, v["loop"])
 
-    def controllers(self, node: Node):
-        out: dict[str, ControllerSetting] = {}
-        for name, (knode, vnode) in self.mapping(node, "controllers", None).items():
-            ck = f"controllers.{name}"
-            if not name.strip():
-                self.fail(knode, "controllers", "expected a controller name, got an empty key")
-            if vnode.kind != "map":
-                self.fail(vnode, ck, "expected a mapping of controller settings (use {} for "
-                          f"none), got {describe(vnode)}")
-            origin = {"": self.origin(knode, ck)}
-            params: dict[str, Scalar] = {}
-            reset = None
+    def controller(self, name: str, knode: Node, vnode: Node) -> ControllerSetting:
+        """One entry of ``controllers:``: its parameters, each a scalar, and its ``reset``."""
+        ck = f"controllers.{name}"
+        if not name.strip():
+            self.fail(knode, "controllers", "expected a controller name, got an empty key")
+        if vnode.kind != "map":
+            self.fail(vnode, ck, "expected a mapping of controller settings (use {} for "
+                      f"none), got {describe(vnode)}")
+        origin = {"": self.origin(knode, ck)}
+        params: dict[str, Scalar] = {}
+        reset = None
+        with self.branch() as part:
             for p, (_, pnode) in vnode.keys.items():
                 pk = f"{ck}.{p}"
                 origin[p] = self.origin(pnode, pk)
                 val = self.scalar(pnode, pk) if pnode.kind == "scalar" else None
                 if p == "reset":
                     if not isinstance(val, str) or not val:
-                        self.fail(pnode, pk, "expected a reset-policy name (a string), got "
+                        self.note(pnode, pk, "expected a reset-policy name (a string), got "
                                   f"{describe(pnode)}")
                     reset = val
-                    continue
-                if val is None:
-                    self.fail(pnode, pk, "expected a scalar (a number, true/false or a string), "
+                elif val is None:
+                    self.note(pnode, pk, "expected a scalar (a number, true/false or a string), "
                               f"got {describe(pnode)}")
-                if isinstance(val, float) and not math.isfinite(val):
-                    self.fail(pnode, pk, f"expected a finite number, got {val!r}")
-                params[p] = val
-            out[name] = ControllerSetting(name=name, params=MappingProxyType(params),
-                                          reset=reset, origin=MappingProxyType(origin))
+                elif isinstance(val, float) and not math.isfinite(val):
+                    self.note(pnode, pk, f"expected a finite number, got {val!r}")
+                else:
+                    params[p] = val
+        self.settle(part)
+        return ControllerSetting(name=name, params=MappingProxyType(params), reset=reset,
+                                 origin=MappingProxyType(origin))
+
+    def controllers(self, node: Node):
+        out: dict[str, ControllerSetting] = {}
+        for name, (knode, vnode) in self.mapping(node, "controllers", None).items():
+            with self.branch():
+                out[name] = self.controller(name, knode, vnode)
         return MappingProxyType(out)
 
 

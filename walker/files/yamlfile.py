@@ -26,10 +26,11 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NoReturn
+from typing import NoReturn, TypeVar
 
 import yaml
 
@@ -48,6 +49,7 @@ __all__ = [
     "MAX_FILE_BYTES",
     "MAX_DEPTH",
     "MAX_NODES",
+    "MAX_PROBLEMS",
 ]
 
 MAX_FILE_BYTES = 5 * 1024 * 1024
@@ -56,10 +58,14 @@ MAX_DEPTH = 32
 """Deepest nesting of lists and mappings accepted (a world file needs 6)."""
 MAX_NODES = 500_000
 """Most values (scalars, lists and mappings) accepted in one world file (a 4-gon obstacle is 13)."""
+MAX_PROBLEMS = 1000
+"""Reading a file stops at this many mistakes (the message lists the first few)."""
 _MESSAGE_LIMIT = 600  # characters of an error's reason (user text in it is shortened first)
 _KEY_LIMIT = 200  # characters of an error's key path
 _VALUE_LIMIT = 60  # characters of a value or key quoted in a message
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_-]{0,39}")
+
+T = TypeVar("T")
 
 # --- YAML events to a tree of nodes with line numbers ----------------------------------------
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -68,6 +74,8 @@ _STR, _INT, _FLOAT, _BOOL, _NULL = (_STD + t for t in ("str", "int", "float", "b
 _SCALAR_TAGS = {_STR, _INT, _FLOAT, _BOOL, _NULL, "!"}
 _NULLS = {"", "~", "null", "Null", "NULL"}
 _INT_RE = re.compile(r"[-+]?[0-9][0-9_]*")
+_BREAK = re.compile("\r\n|[\n\r\x85\u2028\u2029]")
+_LEADING = re.compile("[ \t]*")
 
 
 @dataclass(slots=True, eq=False)
@@ -188,8 +196,11 @@ def parse_tree(text: str, src: str | None) -> Node | None:
                     fail(line, f"lists and mappings are nested more than {MAX_DEPTH} levels deep")
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
+        line = None if mark is None else mark.line + 1
+        if line is not None and "\t" in _indentation(text, line):
+            fail(line, "a tab in the indentation (YAML allows only spaces)")
         what = "; ".join(str(s) for s in (e.problem, e.context) if s)
-        fail(None if mark is None else mark.line + 1, f"not valid YAML: {what}")
+        fail(line, f"not valid YAML: {what}")
     except yaml.reader.ReaderError as e:
         # libyaml reports a byte offset into the UTF-8 text, PyYAML a character offset
         body = text if _LOADER is yaml.SafeLoader else text.encode("utf-8")
@@ -198,6 +209,18 @@ def parse_tree(text: str, src: str | None) -> Node | None:
     except yaml.YAMLError as e:  # pragma: no cover - other parser errors carry no mark
         fail(None, f"not valid YAML: {str(e).splitlines()[0]}")
     return root
+
+
+def _indentation(text: str, line: int) -> str:
+    """The spaces and tabs that begin 1-based ``line`` of ``text`` (YAML's line breaks)."""
+    start = 0
+    for _ in range(line - 1):
+        m = _BREAK.search(text, start)
+        if m is None:
+            return ""
+        start = m.end()
+    m = _LEADING.match(text, start)
+    return m[0]
 
 
 def tree_from_object(obj: object, src: str | None = None) -> Node:
@@ -324,6 +347,19 @@ def describe(node: Node, *, quote: bool = True) -> str:
 
 
 # --- the typed layer (schemas subclass Reader) ---------------------------------------------------
+@dataclass(slots=True)
+class _Branch:
+    ok: bool = True
+
+
+class _Skip(Exception):
+    """A part of the file is left unread: it had a mistake, already recorded."""
+
+
+class _Stop(Exception):
+    """Too many mistakes: reading ends (they are all recorded)."""
+
+
 class Reader:
     """Typed accessors over the node tree; every failure is a WorldError with file, line, key.
 
@@ -336,26 +372,103 @@ class Reader:
         self.base_dir = base_dir
         self.files_read: list[Path] = []
         """Every other file read while reading this one (absolute paths, in reading order)."""
+        self.problems: list[WorldError] | None = None
+        """The mistakes found so far while :meth:`collected` reads; else None (errors raise)."""
 
     def fail(self, node: Node | None, key: str | None, reason: str) -> NoReturn:
         raise _world_error(reason, path=self.src, line=None if node is None else node.line,
                            key=key or None)
+
+    # --- several mistakes per file (docs/world-format.md#errors) -------------------------------
+    def note(self, node: Node | None, key: str | None, reason: str) -> None:
+        """A mistake after which reading goes on: recorded when collecting, else raised."""
+        try:
+            self.fail(node, key, reason)
+        except WorldError as e:
+            self._record(e)
+
+    @contextmanager
+    def branch(self) -> Iterator[_Branch]:
+        """Read one independent part: a mistake inside ends the part, not the reading.
+
+        When collecting, a :class:`WorldError` raised inside is recorded and the ``with`` block
+        is left; ``.ok`` of the yielded object is then False if the part had any mistake (checks
+        that depend on the part should be skipped). Without collecting, errors pass through.
+        """
+        state = _Branch()
+        before = len(self.problems) if self.problems is not None else 0
+        try:
+            yield state
+        except WorldError as e:
+            self._record(e)
+        except _Skip:
+            pass
+        if self.problems is not None and len(self.problems) > before:
+            state.ok = False
+
+    def attempt(self, read: Callable[..., T], *args) -> T | None:
+        """``read(*args)``, or None if it had a mistake (recorded: reading goes on without it)."""
+        result = None
+        with self.branch() as part:
+            result = read(*args)
+        return result if part.ok else None
+
+    def collected(self, read: Callable[[], T]) -> T:
+        """``read()`` with every mistake collected, raised at the end as one :class:`WorldError`
+        (this file's first, then by file in order of appearance, each by line; reading stops
+        after :data:`MAX_PROBLEMS`)."""
+        self.problems = []
+        try:
+            with self.branch():
+                result = read()
+        except _Stop:
+            pass
+        if self.problems:
+            files = {p.path: i for i, p in reversed(list(enumerate(self.problems)))}
+            files[self.src] = -1  # this file first, then the files it names
+            raise WorldError.combine(sorted(self.problems, key=lambda p: (
+                files[p.path], p.line or 0))) from None
+        return result
+
+    def settle(self, *parts: _Branch) -> None:
+        """End the current part (its mistakes are recorded) if one of ``parts`` had a mistake."""
+        if not all(p.ok for p in parts):
+            raise _Skip
+
+    def halt(self) -> None:
+        """End reading here if any mistake has been recorded (nothing is built from it)."""
+        if self.problems:
+            raise _Skip
+
+    def _record(self, e: WorldError) -> None:
+        if self.problems is None:
+            raise e
+        self.problems.extend(p.with_traceback(None) for p in e.problems)
+        if len(self.problems) >= MAX_PROBLEMS:
+            raise _Stop
 
     def origin(self, node: Node, key: str) -> str:
         where = self.src or "<world>"
         return f"{where}:{node.line} {key}" if node.line is not None else f"{where} {key}"
 
     def mapping(self, node: Node, key: str, allowed, required=()) -> dict:
+        """The ``(key node, value node)`` pairs of a mapping by key: only the ``allowed`` keys
+        (each other key is a mistake, noted), all ``required`` ones present."""
         if node.kind != "map":
             self.fail(node, key, f"expected a mapping, got {describe(node)}")
+        keys = node.keys
         if allowed is not None:
-            for k, (knode, _) in node.keys.items():
-                if k not in allowed:
-                    self.fail(knode, _join(key, k), f"unknown key {show(k)}{suggest(k, allowed)}")
-        for k in required:
-            if k not in node.keys:
-                self.fail(node, key, f"missing required key {k!r}")
-        return node.keys
+            unknown = [k for k in keys if k not in allowed]
+            for k in unknown:
+                self.note(keys[k][0], _join(key, k), f"unknown key {show(k)}{suggest(k, allowed)}")
+            if unknown:
+                keys = {k: pair for k, pair in keys.items() if k in allowed}
+        missing = [k for k in required if k not in node.keys]
+        for k in missing[:-1]:
+            self.note(node, key, f"missing required key {k!r}")
+        if missing:
+            self.fail(node, key, f"missing required key {missing[-1]!r}")
+        return keys
 
     def top_mapping(self, root: Node, allowed, what: str, hint: str, required=()) -> dict:
         """The top-level mapping of a file that should be ``what`` ("a world file", ...), whose
@@ -399,14 +512,45 @@ class Reader:
         try:
             return p.check(v)
         except ValueError as e:
+            quoted = _quoted(p, node, key)
             long = isinstance(v, str) and len(v) > _VALUE_LIMIT
-            self.fail(node, key, f"expected {p.expected()}, got {show(v)}" if long else str(e))
+            self.fail(node, key, quoted or (f"expected {p.expected()}, got {show(v)}" if long
+                                            else str(e)))
+
+    def params(self, table: Mapping[str, Param], pairs: Mapping, key: str) -> dict[str, Scalar]:
+        """The values of the keys of ``pairs`` (from :meth:`mapping`) that ``table`` has, each
+        checked by its :class:`Param`; every bad one is recorded, and ends the current part."""
+        out: dict[str, Scalar] = {}
+        with self.branch() as part:
+            for k, (_, vnode) in pairs.items():
+                if k in table:
+                    with self.branch():
+                        out[k] = self.param(table[k], vnode, _join(key, k))
+        self.settle(part)
+        return out
 
     def string(self, node: Node, key: str, what: str = "a string", empty: bool = False) -> str:
         ok = node.kind == "scalar" and self.scalar(node, key) is not None
         if not ok or (node.text == "" and not empty):
             self.fail(node, key, f"expected {what}, got {describe(node)}")
         return node.text
+
+
+def _quoted(p: Param, node: Node, key: str) -> str | None:
+    """The reason for a number or boolean written as a string (``radius_m: "0.5"``), or None."""
+    if node.plain or p.kind not in (int, float, bool) or node.text != node.text.strip():
+        return None
+    bare = _resolve(Node("scalar", None, text=node.text))
+    if isinstance(bare, bool) != (p.kind is bool) or not isinstance(bare, bool | int | float):
+        return None
+    name = key.rsplit(".", 1)[-1]
+    try:
+        p.check(bare)
+        fix = f"write {node.text}" if node.line is not None else f"give {bare!r}"
+    except ValueError:
+        fix = f"expected {p.expected()}"
+    fix += " without quotes" if node.line is not None else ", not a string"
+    return f"{name} is the string {show(node.text)}{' (quoted)' if node.line else ''}; {fix}"
 
 
 # --- whole files ---------------------------------------------------------------------------------

@@ -404,6 +404,11 @@ def walk(
     for i, m in enumerate(movers):
         if not isinstance(m, Mover):
             raise TypeError(f"movers[{i}]: expected a walker.testing.Mover, got {m!r}")
+    if any(m.motion == "orca" for m in w.virtual.moving_obstacles):
+        raise ValueError(f"world {w.label!r}: its virtual moving obstacles are moved by the orca "
+                         "path model, which walks paths of its own; walker.testing drives the "
+                         "user itself: give those obstacles tracks (walker.testing.Mover(..., "
+                         "virtual=True)) in a world without motion: orca")
     w = _with_movers(w, movers)
     if len(users) != w.user.count:
         w = dataclasses.replace(w, user=dataclasses.replace(w.user, count=len(users)))
