@@ -2,7 +2,9 @@
 
 Nothing here knows what a world is; :mod:`walker.files.worldfile` and :mod:`walker.files.studyfile` build
 their schemas on :class:`Reader`. Every failure is a :class:`~walker.errors.WorldError` whose
-message is one bounded line ``FILE:LINE key.path: reason`` (docs/world-format.md#errors).
+message is one bounded line ``FILE:LINE key.path: reason`` per mistake: :meth:`Reader.collected`
+reads on after a mistake, part by part (:meth:`Reader.branch`), and reports them all
+(docs/world-format.md#errors).
 
 The YAML is read as an event stream (never ``yaml.load``), and the value tree is built here from
 the events, so that:
