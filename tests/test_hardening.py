@@ -494,8 +494,8 @@ ARG_CASES = {
     "missing-controller": (lambda t: _run(t), ["the following arguments are required: "
                                                "--controller"]),
     "unknown-option": (lambda t: _run(t, "--controller", "none", "--colour", "red"),
-                       ["unrecognized arguments: --colour red"]),
-    "unknown-command": (lambda t: ["walk", str(GOOD)], ["invalid choice: 'walk'"]),
+                       ["unknown option '--colour'"]),
+    "unknown-command": (lambda t: ["walk", str(GOOD)], ["unknown command 'walk'"]),
     "run-missing-world": (lambda t: _run(t, "--controller", "none", world=t / "nope.yaml"),
                           ["no such world file", "nope.yaml"]),
     "run-world-is-directory": (lambda t: _run(t, "--controller", "none", world=t),

@@ -19,11 +19,52 @@ EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
+    """walker's parsers: whole option names only (no prefixes), a suggestion for a misspelled
+    option or command, every error one line and exit status 2."""
+
+    _sub = ""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)  # '--path 2' must not run as '--paths 2'
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str):  # one line, exit 2 (argparse's own contract)
         command = " ".join(filter(None, ("walker", self._sub, "--help")))
         self.exit(EXIT_USAGE, f"walker: error: {message} (see '{command}')\n")
 
-    _sub = ""
+    def parse_known_args(self, args=None, namespace=None):
+        tokens = list(sys.argv[1:] if args is None else args)
+        self._check_names(tokens)
+        return super().parse_known_args(tokens, namespace)
+
+    def _check_names(self, tokens: list[str]) -> None:
+        """Refuse an unknown option of this parser, or an unknown command, naming the closest."""
+        import difflib
+
+        from walker.errors import suggest
+
+        commands = next((a.choices for a in self._actions
+                         if isinstance(a, argparse._SubParsersAction)), None)
+        for tok in tokens:
+            if tok == "--":
+                return
+            if not tok.startswith("-") or tok == "-" or " " in tok or (
+                    self._negative_number_matcher.match(tok)
+                    and not self._has_negative_number_optionals):
+                if commands is not None:  # the command: its own parser checks the rest
+                    if tok not in commands:
+                        self.error(f"unknown command {tok!r}{suggest(tok, commands)}")
+                    return
+                continue
+            name = tok.split("=", 1)[0] if tok.startswith("--") else tok
+            if name not in self._option_string_actions:
+                known = {o.lstrip("-"): o for o in self._option_string_actions}  # not the '--'
+                bare = name.lstrip("-")
+                close = [k for k in known if bare and k.startswith(bare)]  # an abbreviation
+                if len(close) != 1:
+                    close = difflib.get_close_matches(bare, list(known), n=1)
+                hint = f" (did you mean {known[close[0]]!r}?)" if close else ""
+                self.error(f"unknown option {name!r}{hint}")
 
 
 def _positive_int(text: str) -> int:
