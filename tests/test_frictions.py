@@ -5,9 +5,13 @@ held more paths than asked for."""
 from __future__ import annotations
 
 import argparse
+import csv
+import textwrap
+from pathlib import Path
 
 import pytest
 
+import walker
 from walker.cli import build_parser, main
 
 WORLD = """\
@@ -77,3 +81,81 @@ def test_a_negative_number_is_still_a_value_not_an_option(world, tmp_path, capsy
     assert main(["run", world, "--controller", "none", "--seed", "-1", "--out",
                  str(tmp_path / "o")]) == 2
     assert "--seed: expected a non-negative integer, got '-1'" in _one_error_line(capsys)
+
+
+# --- 2. a controller or reset policy that raises: the exception and the user's file and line ---
+_PLUGIN = textwrap.dedent("""\
+    import numpy as np
+    from walker.controllers import BaseController
+    from walker.resets import ResetPolicy
+
+
+    def helper(x):
+        return 1 / x
+
+
+    class Crash(BaseController):
+        name = "friction-crash"
+        default_reset = "r2fd"
+        PARAMS = {}
+
+        def decide(self, obs):
+            helper(0)
+
+
+    class BadReset(ResetPolicy):
+        name = "friction-bad-reset"
+        PARAMS = {}
+
+        def directions(self, obs, slots):
+            raise KeyError("no way out")
+""")
+
+
+@pytest.fixture
+def plugin(tmp_path, monkeypatch) -> Path:
+    """A user's own plugin file, importable as ``friction_plugin``."""
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "friction_plugin.py").write_text(_PLUGIN)
+    monkeypatch.syspath_prepend(str(folder))
+    monkeypatch.delitem(__import__("sys").modules, "friction_plugin", raising=False)
+    return folder / "friction_plugin.py"
+
+
+def _statuses(out: Path) -> list[str]:
+    with open(out / "trials.csv", newline="") as fh:
+        return [r["status"] for r in csv.DictReader(fh)]
+
+
+def test_a_crashing_controller_is_named_with_its_file_and_line(world, tmp_path, capsys, plugin):
+    out = tmp_path / "out"
+    assert main(["run", world, "--controller", "friction_plugin:Crash", "--paths", "3",
+                 "--workers", "1", "--out", str(out)]) == 1
+    cap = capsys.readouterr()
+    errors = [line for line in cap.err.splitlines() if line.startswith("walker: error")]
+    assert errors == [f"walker: error in trial tiny friction_plugin:Crash path 0 (and 2 more "
+                      f"trials): ZeroDivisionError: division by zero (at {plugin}:7 in helper)"]
+    assert "3 trials: 0 ok, 3 error" in cap.out
+    for status in _statuses(out):  # the innermost frames, the user's code included
+        assert status.startswith(f"error: ZeroDivisionError: division by zero (at {plugin}:7 "
+                                 "in helper) [")
+        assert f"{plugin}:16 in decide: helper(0) | {plugin}:7 in helper: return 1 / x]" in status
+
+
+def test_a_crashing_registered_reset_policy_is_named_with_its_file_and_line(
+        world, tmp_path, capsys, plugin, monkeypatch):
+    import friction_plugin
+
+    from walker.resets import RESET_POLICIES
+
+    monkeypatch.setattr(RESET_POLICIES, "_classes", dict(RESET_POLICIES._classes))
+    monkeypatch.setattr(RESET_POLICIES, "_entries", dict(RESET_POLICIES._entries))
+    walker.register_reset_policy(friction_plugin.BadReset)
+    out = tmp_path / "out"
+    assert main(["run", world, "--controller", "none", "--reset", "friction-bad-reset",
+                 "--paths", "2", "--workers", "1", "--out", str(out)]) == 1
+    errors = [line for line in capsys.readouterr().err.splitlines()
+              if line.startswith("walker: error")]
+    assert errors == [f"walker: error in trial tiny none[reset=friction-bad-reset] path 0 (and 1 "
+                      f"more trial): KeyError: 'no way out' (at {plugin}:24 in directions)"]

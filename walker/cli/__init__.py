@@ -247,8 +247,36 @@ def _cmd_run(args) -> int:
     return _final_status(rows)
 
 
+ERRORS_SHOWN = 10
+"""Most distinct trial errors printed at the end of a run (the rest are in trials.csv)."""
+
+
+def _report_errors(rows) -> None:
+    """One line on stderr per distinct error of the trials that raised: the first such trial,
+    the exception and where it was raised, and how many trials share it."""
+    from walker.simulation.experiment import crash_summary
+
+    errors: dict[str, list[dict[str, str]]] = {}
+    for r in rows:
+        what = crash_summary(r["status"])
+        if what is not None:
+            errors.setdefault(what, []).append(r)
+    for what, failed in list(errors.items())[:ERRORS_SHOWN]:
+        r = failed[0]
+        user = f" user {r['user']}" if int(r.get("users") or 1) > 1 else ""
+        n = len(failed) - 1
+        more = f" (and {n} more trial{'s' if n > 1 else ''})" if n else ""
+        print(f"walker: error in trial {r['world']} {r['controller']} path {r['path']}{user}"
+              f"{more}: {what}", file=sys.stderr)
+    if len(errors) > ERRORS_SHOWN:
+        print(f"walker: {len(errors) - ERRORS_SHOWN} more distinct errors: see the status column "
+              "of trials.csv", file=sys.stderr)
+
+
 def _final_status(rows) -> int:
-    """Print the count of trials by status; exit 1 if any trial did not finish ok."""
+    """Print the distinct errors and the count of trials by status; exit 1 if any trial did not
+    finish ok."""
+    _report_errors(rows)
     counts: dict[str, int] = {}
     for r in rows:
         kind = r["status"].split(":", 1)[0].strip() or "?"

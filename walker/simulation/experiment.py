@@ -238,12 +238,49 @@ def _run_task(task: _Task) -> list[TrialResult]:
         except WalkerError:
             raise
         except Exception as e:  # noqa: BLE001 - a crashing trial must not kill the study
-            reason = f"error: {type(e).__name__}: {e}".replace("\n", " ")
-            tb = traceback.format_exc(limit=3).replace("\n", " | ")
-            out += _failed(world.label, task, spec, f"{reason} [{tb}]")
+            out += _failed(world.label, task, spec, crash_reason(e))
             continue
         out += [_relabel(r, spec.label) for r in results]
     return out
+
+
+TRACEBACK_FRAMES = 3
+"""Innermost frames of a crash kept in its trial's status."""
+
+
+def crash_reason(e: BaseException) -> str:
+    """The status of a trial that raised ``e``, on one line: ``error: Type: message (at
+    FILE:LINE in FUNCTION) [the innermost frames]``. The place is the innermost frame of code
+    outside walker and Python's libraries (a plugin's), else the innermost frame."""
+    import sysconfig
+
+    frames = traceback.extract_tb(e.__traceback__)
+    ours = [str(Path(__file__).resolve().parents[1])] + [
+        sysconfig.get_paths()[k] for k in ("stdlib", "platstdlib", "purelib", "platlib")]
+
+    def foreign(f: traceback.FrameSummary) -> bool:
+        name = str(Path(f.filename).resolve()) if not f.filename.startswith("<") else f.filename
+        return not any(name.startswith(root + os.sep) for root in ours)
+
+    reason = f"error: {type(e).__name__}: {e}"
+    place = next((f for f in reversed(frames) if foreign(f)), frames[-1] if frames else None)
+    if place is not None:
+        reason += f" (at {place.filename}:{place.lineno} in {place.name})"
+    inner = " | ".join(f"{f.filename}:{f.lineno} in {f.name}: {(f.line or '').strip()}"
+                       for f in frames[-TRACEBACK_FRAMES:])
+    return f"{reason} [{inner}]".replace("\n", " ")
+
+
+def crash_summary(status: str) -> str | None:
+    """What :func:`crash_reason` put in a status, without ``error:`` and the frames (None for a
+    status that is not an error)."""
+    import re
+
+    if not status.startswith("error: "):
+        return None
+    text = status[len("error: "):]
+    m = re.search(r" \(at [^()]+:\d+ in [^()]+\)(?= \[)", text)
+    return text[:m.end()] if m else text.split(" [Traceback", 1)[0]
 
 
 def _relabel(r: TrialResult, label: str) -> TrialResult:
