@@ -159,3 +159,25 @@ def test_a_crashing_registered_reset_policy_is_named_with_its_file_and_line(
               if line.startswith("walker: error")]
     assert errors == [f"walker: error in trial tiny none[reset=friction-bad-reset] path 0 (and 1 "
                       f"more trial): KeyError: 'no way out' (at {plugin}:24 in directions)"]
+
+
+# --- 3. the API refuses path counts the command line refuses ------------------------------------
+@pytest.mark.parametrize(
+    ("paths", "message"),
+    [
+        (0, "paths: expected 1 to 1,000,000 paths, got 0"),
+        (-3, "paths: expected 1 to 1,000,000 paths, got -3"),
+        ([], "an empty list of path indices"),
+        ([2, -1], "expected path indices (non-negative integers), got -1 in the list"),
+        ([1.5], "got 1.5 in the list"),
+        (2.0, "expected a number of paths or a list of path indices, got 2.0"),
+        (True, "got True"),
+    ],
+)
+def test_simulate_refuses_bad_paths(world, paths, message):
+    with pytest.raises(walker.ConfigError, match=__import__("re").escape(message)):
+        walker.simulate(world, "none", paths=paths)
+
+
+def test_simulate_takes_a_list_of_paths(world):
+    assert [r.path for r in walker.simulate(world, "none", paths=(2, 0))] == [2, 0]

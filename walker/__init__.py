@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from walker.controllers import CONTROLLERS, BaseController, make_controller, register_controller
@@ -96,8 +96,9 @@ def simulate(
         A registered name (``"vispoly"``), an import path (``"mypkg.mod:MyController"``) or a
         controller class.
     paths : int or sequence of int
-        How many paths (``0 .. paths-1``) or which path indices; path *k* is the same for every
-        controller with the same ``seed`` (paired design).
+        How many paths (``0 .. paths-1``, at least one) or which path indices (non-negative, at
+        least one); path *k* is the same for every controller with the same ``seed`` (paired
+        design).
     seed : int
         The run seed.
     params, reset, reset_params
@@ -126,9 +127,7 @@ def simulate(
     """
     if not isinstance(world, World):
         world = load_world(world)
-    indices = list(range(paths)) if isinstance(paths, int) else [int(p) for p in paths]
-    if not indices:
-        return []
+    indices = _path_indices(paths)
     world.path.start_of(max(indices))  # a per-path list of fixed starts must cover the paths
     name = controller if isinstance(controller, str) else f"{controller.__module__}:" \
         f"{controller.__qualname__}"
@@ -145,3 +144,30 @@ def simulate(
     # labelled as in trials.csv (e.g. vispoly[bisector=angular]): the same rows on every route
     return [r if r.controller == spec.label else dataclasses.replace(r, controller=spec.label)
             for r in results]
+
+
+def _path_indices(paths) -> list[int]:
+    """The path indices :func:`simulate` runs: ``0 .. paths-1``, or those listed (at least one);
+    ConfigError for a count outside 1..MAX_PATHS or an index that is not a non-negative integer."""
+    import numbers
+
+    from walker.defaults import MAX_PATHS
+
+    def integer(v) -> bool:
+        return isinstance(v, numbers.Integral) and not isinstance(v, bool)
+
+    if integer(paths):
+        if not 1 <= paths <= MAX_PATHS:
+            raise ConfigError(f"paths: expected 1 to {MAX_PATHS:,} paths, got {paths}")
+        return list(range(paths))
+    if isinstance(paths, (str, bytes)) or not isinstance(paths, Iterable):
+        raise ConfigError(f"paths: expected a number of paths or a list of path indices, "
+                          f"got {paths!r}")
+    indices = list(paths)
+    if not indices:
+        raise ConfigError("paths: an empty list of path indices (expected at least one)")
+    bad = [p for p in indices if not integer(p) or p < 0]
+    if bad:
+        raise ConfigError(f"paths: expected path indices (non-negative integers), got "
+                          f"{bad[0]!r} in the list")
+    return [int(p) for p in indices]
