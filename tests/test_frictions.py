@@ -181,3 +181,34 @@ def test_simulate_refuses_bad_paths(world, paths, message):
 
 def test_simulate_takes_a_list_of_paths(world):
     assert [r.path for r in walker.simulate(world, "none", paths=(2, 0))] == [2, 0]
+
+
+# --- 4. help texts that say what is true ---------------------------------------------------------
+def test_run_help_names_what_run_writes(world, tmp_path, capsys):
+    assert main(["run", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "trials.csv" in text and "study.json" in text and "report.md" not in text
+    out = tmp_path / "out"
+    assert main(["run", world, "--controller", "none", "--paths", "1", "--workers", "1",
+                 "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "study.json", "trials.csv"]
+    assert main(["compare", "--help"]) == 0
+    assert "report.md" in capsys.readouterr().out
+
+
+def test_list_paths_shows_a_file_parameter_as_a_file_name(capsys):
+    assert main(["list", "paths"]) == 0
+    out = capsys.readouterr().out
+    assert "file = ''  (a file name)" in out and "(a number)" not in out
+
+
+def test_the_world_positional_is_world_everywhere(capsys):
+    parser = build_parser()
+    [sub] = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    worlds = {name: a.metavar for name, p in sub.choices.items() for a in p._actions
+              if a.dest in ("world", "worlds") and name != "validate"}  # validate: FILE_OR_DIR
+    assert set(worlds) >= {"run", "compare", "render", "plot", "plot-world"}
+    assert set(worlds.values()) == {"WORLD"}
+    assert main(["plot-world", "--help"]) == 0
+    assert capsys.readouterr().out.split("\n\n")[0].rstrip().endswith("WORLD")

@@ -41,6 +41,8 @@ class Param:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.kind is bool:
             return "true or false"
+        if self.kind is str:  # free text: the path models' 'file'
+            return "a file name"
         noun = "an integer" if self.kind is int else "a number"
         if self.low is None and self.high is None:
             return noun

@@ -53,6 +53,10 @@ _EPILOG = ("Start with 'walker run WORLD.yaml --controller vispoly --paths 3 --o
            "repository.")
 
 
+_REPORT = "report.md, stats.json and boxplots (PNG)"
+"""What the commands that compare controllers add to an output folder."""
+
+
 def _add_metric_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--metric", action="append", default=[], metavar="NAME",
                    help="also test this trials.csv column (repeatable), e.g. "
@@ -72,7 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="simulate paths of one world with one controller",
                        description="Simulate paths 0..N-1 of WORLD with one controller; every "
-                       "finished trial is appended to OUT/trials.csv at once (resumable).")
+                       "finished trial is appended to OUT/trials.csv at once (resumable), and "
+                       "OUT/study.json says what the study is. No report: 'walker compare' "
+                       "writes one.")
     p._sub = "run"
     p.add_argument("world", type=_world_file, metavar="WORLD", help="world file (YAML)")
     add_trial_options(p, multi=False, one_path=False)
@@ -88,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     p._sub = "compare"
     p.add_argument("worlds", nargs="+", type=_world_file, metavar="WORLD", help="world file(s)")
     add_trial_options(p, multi=True, one_path=False)
-    add_execution_options(p)
+    add_execution_options(p, writes=_REPORT)
     _add_metric_option(p)
 
     p = sub.add_parser("paper", help="reproduce the paper's four experiments",
@@ -101,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_seed, default=None,
                    help=f"run seed (default: {DEFAULT_SEED}; with --rng c_rand {AUTHORS_SEED}, "
                         "the authors' srand seed)")
-    add_execution_options(p)
+    add_execution_options(p, writes="paper.md, " + _REPORT)
     p.add_argument("--experiments", default="exp1,exp2,exp3,exp4", metavar="LIST",
                    help="comma-separated subset of exp1,exp2,exp3,exp4 (default: all)")
     p.add_argument("--hull-check", action="store_true",
@@ -120,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paths per world and sweep point (default: the study file's 'paths')")
     p.add_argument("--seed", type=_seed, default=None,
                    help="run seed (default: the study file's 'seed')")
-    add_execution_options(p)
+    add_execution_options(p, writes=_REPORT)
     _add_metric_option(p)
 
     p = sub.add_parser("validate", help="check world files (or every .yaml in a folder)",

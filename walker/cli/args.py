@@ -159,10 +159,12 @@ def _names(registry) -> str:
     return ", ".join(registry)
 
 
-def add_execution_options(p: argparse.ArgumentParser) -> None:
-    """Where results go and what runs them (run, compare, paper, experiment)."""
+def add_execution_options(p: argparse.ArgumentParser, *, writes: str = "") -> None:
+    """Where results go and what runs them (run, compare, paper, experiment); ``writes``: the
+    files the command adds to trials.csv and study.json."""
     p.add_argument("--out", type=_out_path, required=True, metavar="DIR",
-                   help="output folder: trials.csv (resumable), report.md, stats.json, plots")
+                   help="output folder: trials.csv (a row per finished trial; resumable), "
+                        "study.json (what the study is)" + (f", {writes}" if writes else ""))
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="worker processes (default: all cores; results equal a serial run)")
     p.add_argument("--scheduler", type=_scheduler, default=None, metavar="tcp://HOST:PORT",

@@ -83,7 +83,7 @@ def add_parsers(sub) -> None:
     p._sub = "plot-world"
     from walker.cli.args import _world_file
 
-    p.add_argument("world", type=_world_file, help="world file (YAML)")
+    p.add_argument("world", type=_world_file, metavar="WORLD", help="world file (YAML)")
     p.add_argument("--out", type=_out_path, default=None,
                    help="output file (.png, .svg or .pdf; default: WORLD-STEM.png in the current folder)")
     p.add_argument("--dpi", type=_positive_int, default=150, help="resolution (default: %(default)s)")
