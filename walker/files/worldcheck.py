@@ -24,7 +24,6 @@ from walker.files.reading import read_named
 from walker.files.yamlfile import Node, Reader, describe, show
 from walker.params import Param
 from walker.types import PathSpec, UserSpec, frozen_array
-from walker.world import regular_polygon
 
 __all__ = [
     "GeometryReader",
@@ -32,7 +31,6 @@ __all__ = [
     "read_xyt_csv",
     "sample_polyline",
     "COORDINATE_LIMIT_M",
-    "CIRCLE_PARAMS",
     "MAX_CSV_BYTES",
     "MAX_TRAJECTORY_FRAMES",
 ]
@@ -49,18 +47,6 @@ _MIN_FIT_DRAWS = 20  # the user must fit in >= 20 / MAX_SAMPLING_TRIES of the bo
 _COORDINATE = Param(name="coordinate", default=0.0, kind=float, low=-COORDINATE_LIMIT_M,
                     high=COORDINATE_LIMIT_M, unit="m", doc="a vertex coordinate",
                     cite="walker: docs/world-format.md#environments-physical-virtual")
-CIRCLE_PARAMS = {
-    p.name: p
-    for p in (
-        Param(name="radius_m", default=0.5, kind=float, low=1e-6, high=COORDINATE_LIMIT_M,
-              unit="m", cite="walker: docs/world-format.md#round-obstacles",
-              doc="radius of the round obstacle (the polygon contains the circle)"),
-        Param(name="sides", default=32, kind=int, low=3, high=256,
-              cite="walker: docs/world-format.md#round-obstacles",
-              doc="sides of the polygon around it"),
-    )
-}
-"""The numbers of a static obstacle's ``circle:`` (all required; docs/world-format.md)."""
 _REASON_AT = re.compile(r"^(.*)\[(\S+) (\S+)\]$")
 _LINE_CONTENT = re.compile("[^\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029]+")
 """A run of characters between line breaks, the breaks being those of :meth:`str.splitlines`."""
@@ -309,19 +295,6 @@ class GeometryReader(Reader):
             self.fail(node, key, f"polygon is invalid ({reason}); expected a simple ring whose "
                       "edges meet only at their shared vertices")
         return pts if area > 0 else np.vstack([pts[:1], pts[:0:-1]])
-
-    def circle(self, node: Node, key: str) -> np.ndarray:
-        """``{center: [x, y], radius_m: r, sides: n}``: the regular n-gon around the circle,
-        counter-clockwise, vertex i at angle 2πi/n from +x and r / cos(π/n) from the centre (the
-        circle is inscribed: its edges touch the circle, so the polygon contains it)."""
-        m = self.mapping(node, key, ("center", *CIRCLE_PARAMS), required=("center",
-                                                                             *CIRCLE_PARAMS))
-        with self.branch() as part:
-            center = self.point(m["center"][1], f"{key}.center")
-        v = self.params(CIRCLE_PARAMS, m, key)
-        self.settle(part)
-        n = v["sides"]
-        return regular_polygon(*center, v["radius_m"] / math.cos(math.pi / n), n)
 
     def path_file(self, node: Node, key: str, what: str) -> tuple[Path, np.ndarray, list[int]]:
         """Resolve and read a CSV of ``x,y`` rows named at ``node`` (see :func:`read_xy_csv`)."""

@@ -42,14 +42,15 @@ from walker.defaults import (
 )
 from walker.errors import WorldError, suggest
 from walker.files.reading import read_named
-from walker.files.worldcheck import MAX_CSV_BYTES as MAX_CSV_BYTES  # re-exported: tests import it here
 from walker.files.worldcheck import (
+    COORDINATE_LIMIT_M,
     MAX_TRAJECTORY_FRAMES,
     GeometryReader,
     _read_xyt,
     read_xy_csv,
     sample_polyline,
 )
+from walker.files.worldcheck import MAX_CSV_BYTES as MAX_CSV_BYTES  # re-exported: tests import it here
 from walker.files.yamlfile import (
     MAX_DEPTH,
     MAX_FILE_BYTES,
@@ -76,7 +77,7 @@ from walker.types import (
     UserSpec,
     frozen_array,
 )
-from walker.world import World
+from walker.world import World, regular_polygon
 
 __all__ = [
     "load_world",
@@ -95,6 +96,7 @@ __all__ = [
     "MAX_TRAJECTORY_FRAMES",
     "MAX_MOVING_FRAMES",
     "MOVING_OBSTACLE_PARAMS",
+    "CIRCLE_PARAMS",
 ]
 
 SCHEMA_VERSION = 1
@@ -123,6 +125,18 @@ MOVING_OBSTACLE_PARAMS: dict[str, Param] = {
               doc="start over (trajectory) or ping-pong (waypoints)"),
     )
 }
+CIRCLE_PARAMS = {
+    p.name: p
+    for p in (
+        Param(name="radius_m", default=0.5, kind=float, low=1e-6, high=COORDINATE_LIMIT_M,
+              unit="m", cite="walker: docs/world-format.md#round-obstacles",
+              doc="radius of the round obstacle (the polygon contains the circle)"),
+        Param(name="sides", default=32, kind=int, low=3, high=256,
+              cite="walker: docs/world-format.md#round-obstacles",
+              doc="sides of the polygon around it"),
+    )
+}
+"""The numbers of a static obstacle's ``circle:`` (all required; docs/world-format.md)."""
 _MOTION_ONLY = {  # key -> the motions it belongs to
     "trajectory": ("trajectory",),
     "waypoints": ("waypoints",),
@@ -707,6 +721,19 @@ class WorldReader(GeometryReader):
         ring = read(m[shape][1], f"{key}.{shape}")
         self.settle(named)
         return name, ring
+
+    def circle(self, node: Node, key: str) -> np.ndarray:
+        """``{center: [x, y], radius_m: r, sides: n}``: the regular n-gon around the circle,
+        counter-clockwise, vertex i at angle 2πi/n from +x and r / cos(π/n) from the centre (the
+        circle is inscribed: its edges touch the circle, so the polygon contains it)."""
+        m = self.mapping(node, key, ("center", *CIRCLE_PARAMS), required=("center",
+                                                                             *CIRCLE_PARAMS))
+        with self.branch() as part:
+            center = self.point(m["center"][1], f"{key}.center")
+        v = self.params(CIRCLE_PARAMS, m, key)
+        self.settle(part)
+        n = v["sides"]
+        return regular_polygon(*center, v["radius_m"] / math.cos(math.pi / n), n)
 
     def center(self, node: Node, env: str, free) -> tuple[float, float]:
         """``center: [x, y]``: a point of the free space (not on or inside a wall or obstacle)."""
