@@ -203,6 +203,13 @@ def test_list_paths_shows_a_file_parameter_as_a_file_name(capsys):
     assert "file = ''  (a file name)" in out and "(a number)" not in out
 
 
+def test_a_world_files_path_file_must_be_a_file_name(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(WORLD.replace("  model: waypoints\n  waypoints: 4\n", "  model: file\n  file: 3\n"))
+    assert main(["validate", str(bad)]) == 2
+    assert f"{bad}:9 path.file: expected a file name, got 3" in _one_error_line(capsys)
+
+
 def test_the_world_positional_is_world_everywhere(capsys):
     parser = build_parser()
     [sub] = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
@@ -212,3 +219,17 @@ def test_the_world_positional_is_world_everywhere(capsys):
     assert set(worlds.values()) == {"WORLD"}
     assert main(["plot-world", "--help"]) == 0
     assert capsys.readouterr().out.split("\n\n")[0].rstrip().endswith("WORLD")
+
+
+# --- 5. a folder that held more paths than asked for ---------------------------------------------
+def test_compare_into_a_folder_of_more_paths_says_it_reports_them_all(world, tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["compare", world, "--controllers", "none,s2c", "--workers", "1", "--out", str(out)]
+    assert main([*args, "--paths", "4"]) == 0
+    first = capsys.readouterr()
+    assert "4 paired paths" in first.out and "already held" not in first.err
+    assert main([*args, "--paths", "2"]) == 0
+    cap = capsys.readouterr()
+    assert (f"walker: note: {out} already held 4 paths per world of this study: the results "
+            "below cover all 4, not the 2 asked for (a new --out folder holds only 2)") in cap.err
+    assert "4 paired paths" in cap.out and "8 trials: 8 ok" in cap.out

@@ -244,6 +244,7 @@ def _cmd_run(args) -> int:
                      security=cluster_security(args), slots=args.slots,
                      progress=progress_bar(f"{world.label} {spec.label}"),
                      on_results=on_results)
+    _note_held_paths(rows, study, out)
     for key, s in summary(rows).items():
         vd = [float(r["virtual_distance_m"]) for r in rows if r["status"] == "ok"]
         coll = [float(r["collisions"]) for r in rows if r["status"] == "ok"]
@@ -279,6 +280,19 @@ def _report_errors(rows) -> None:
               "of trials.csv", file=sys.stderr)
 
 
+def _note_held_paths(rows, study, out: Path) -> None:
+    """Say so when the folder held more paths of the study than were asked for: every command
+    reports all the rows of its folder's trials.csv."""
+    per_world: dict[str, set[str]] = {}
+    for r in rows:
+        per_world.setdefault(r["world"], set()).add(r["path"])
+    held = max((len(p) for p in per_world.values()), default=0)
+    if held > study.paths:
+        print(f"walker: note: {out} already held {held} paths per world of this study: the "
+              f"results below cover all {held}, not the {study.paths} asked for (a new --out "
+              f"folder holds only {study.paths})", file=sys.stderr)
+
+
 def _final_status(rows) -> int:
     """Print the distinct errors and the count of trials by status; exit 1 if any trial did not
     finish ok."""
@@ -302,6 +316,7 @@ def _run_and_report(study, out: Path, args, *, label: str, paper: bool = False) 
     rows = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
                      security=cluster_security(args), slots=args.slots,
                      progress=progress_bar(label))
+    _note_held_paths(rows, study, out)
     labels = [c.label for c in study.controllers]
     comps = write_compare(rows, out, labels, metrics=metrics, paper=paper)
     from walker.analysis.stats import format_anova
