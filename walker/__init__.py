@@ -12,6 +12,9 @@ The front door:
   ship with walker;
 * :func:`simulate` walks paths of one world with one controller; :func:`run_study` runs whole
   studies (worlds × controllers × paths) in parallel, crash-safely and resumably;
+* :class:`BatchSimulation` runs hand-made trials too (:meth:`BatchSimulation.run_trials` of
+  :class:`TrialPath`); :mod:`walker.testing` builds them for collision tests
+  (docs/tutorials/collision-tests.md);
 * :func:`register_controller` and :func:`register_reset_policy` add plugins (also through the
   entry-point groups ``walker.controllers`` and ``walker.resets``, docs/plugins.md).
 """
@@ -26,6 +29,7 @@ from typing import Any
 from walker.controllers import CONTROLLERS, BaseController, make_controller, register_controller
 from walker.errors import ConfigError, SamplingError, WalkerError, WorldError
 from walker.files.worldfile import bundled_world, bundled_worlds, load_world, loads_world
+from walker.paths.base import TrialPath
 from walker.resets import RESET_POLICIES, ResetPolicy, make_reset_policy, register_reset_policy
 from walker.simulation.experiment import ControllerSpec, Study, read_trials, run_study
 from walker.simulation.sim import BatchSimulation, SimOptions, TrialResult
@@ -59,6 +63,7 @@ __all__ = [
     "BatchSimulation",
     "SimOptions",
     "TrialResult",
+    "TrialPath",
     "WalkerError",
     "WorldError",
     "ConfigError",
