@@ -537,6 +537,32 @@ def _count(tasks: Iterable[_Task]) -> tuple[int, int, int]:
     return n, n_split, total
 
 
+def _warm_up(study: Study, bundles: Mapping[str, WorldBundle], *, show: bool) -> None:
+    """Compile the study's kernels here, once, before any trial starts (a first run after
+    install): worker processes then find them compiled instead of each compiling them at once,
+    and the compiling line comes before the trials' progress bar (docs/model.md#compilation)."""
+    from contextlib import nullcontext
+
+    from walker.simulation.compiling import progress_line, warm_up
+
+    jobs, seen = [], set()
+    for wf in study.worlds:
+        for variant in study.variants():
+            world = _load(bundles[wf], variant)
+            for n in study.users or (world.user.count,):
+                options = dataclasses.replace(study.options, users=n)
+                for c in study.controllers:
+                    key = (bundles[wf].digest, variant, n, c.label)
+                    if key not in seen:
+                        seen.add(key)
+                        jobs.append((world, c, study.seed, options))
+    with progress_line() if show else nullcontext():
+        try:
+            warm_up(jobs)
+        except Exception:  # noqa: BLE001 - the trial meets the same error and records it
+            pass
+
+
 def _serial(tasks: Iterable[_Task]) -> Iterator[list[TrialResult]]:
     for t in tasks:
         yield _run_task(t)
@@ -736,6 +762,8 @@ def _run_locked(study: Study, out: Path, *, workers, scheduler, security, slots,
             stream = _serial(tasks)
         else:
             stream = _pool(tasks, workers)
+        if total and not scheduler:  # Dask workers compile on their own machines
+            _warm_up(study, bundles, show=progress is not None)
         n = 0
         if progress:
             progress(0, total)

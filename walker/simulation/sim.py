@@ -46,6 +46,7 @@ from walker.resets.base import ResetPolicy
 from walker.resets.escape import escape_directions, escape_lookahead_m, escape_margin_rad
 from walker.simulation import frame as K
 from walker.simulation import fused as F
+from walker.simulation.compiling import compile_seconds
 from walker.simulation.physics import BatchSpace, Contacts, Role
 from walker.types import ContactEvent, Pose, ResetEvent, SimulationRules
 from walker.world import Environment, ObjectKind, World
@@ -687,10 +688,12 @@ class BatchSimulation:
         for g in range(self.n_trials):
             self._load_next(g, pending)
         while self.live.any():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), compile_seconds()
             self.advance()
             live = np.flatnonzero(self.live)
-            self.wall[live] += (time.perf_counter() - t0) / len(live)
+            # numba compiling on a first run is not the trial's time (docs/model.md#compilation)
+            spent = time.perf_counter() - t0 - (compile_seconds() - c0)
+            self.wall[live] += max(spent, 0.0) / len(live)
             finished = np.flatnonzero(self.done & self.live)
             for b in finished:
                 self._waiting[b] = self._result(b)
@@ -708,7 +711,7 @@ class BatchSimulation:
 
     def _load_next(self, g: int, pending: Iterator) -> None:
         """Load the next pending trial into trial slot ``g`` (its users' slots)."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), compile_seconds()
         trial = next(pending, None)
         if trial is not None:
             group = [trial] if isinstance(trial, TrialPath) else list(trial)
@@ -721,7 +724,8 @@ class BatchSimulation:
                 self._place_users(self._group_mask(g), set_old=True)
                 self._place_users(self._group_mask(g), set_old=True)
         dt = time.perf_counter() - t0
-        self.wall[g * self.users:(g + 1) * self.users] += dt / self.users
+        spent = max(dt - (compile_seconds() - c0), 0.0)  # without numba compiling
+        self.wall[g * self.users:(g + 1) * self.users] += spent / self.users
         self.generation_time_s += dt
 
     def _group_mask(self, g: int) -> np.ndarray:
