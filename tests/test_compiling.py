@@ -99,13 +99,17 @@ def test_warm_up_skips_a_cached_study(capsys):
     from walker.simulation.sim import SimOptions
 
     world = load_world("worlds/exp1.yaml")
-    job = (world, ControllerSpec(name="vispoly"), 1, SimOptions(users=1))
-    compiling.warm_up([job])  # compiles (or loads) once
-    controller, policy = job[1].build(world)
-    sim = sim_module.BatchSimulation(world, controller, policy, seed=1, n_slots=1)
-    assert compiling.is_cached(F.run_frames, compiling._fused_args(sim)) is True
+
+    def job():
+        controller, policy = ControllerSpec(name="vispoly").build(world)
+        return [("vispoly", sim_module.BatchSimulation(world, controller, policy, seed=1,
+                                                        n_slots=1, options=SimOptions(users=1)))]
+
+    compiling.warm_up(job())  # compiles (or loads) once
+    sim = job()[0][1]
+    assert compiling.is_cached(F.run_frames, sim.fused_arguments()) is True
     out = io.StringIO()
     with compiling.progress_line(out):
-        assert compiling.warm_up([job]) is False  # nothing compiled the second time
+        assert compiling.warm_up(job()) is False  # nothing compiled the second time
     assert out.getvalue() == ""
     assert np.isfinite(compiling.compile_seconds())

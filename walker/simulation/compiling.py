@@ -165,41 +165,26 @@ def is_cached(dispatcher, args: Sequence) -> bool | None:
 
 
 # --- the warm-up ---------------------------------------------------------------------------------
-def _fused_args(sim) -> tuple | None:
-    """The arguments :meth:`BatchSimulation.advance` gives the fused loop (``None``: no fused
-    loop for this controller)."""
-    from walker.simulation.sim import _FUSED_MAX_FRAMES
+def warm_up(sims: Sequence[tuple[str, object]]) -> bool:
+    """Compile what the trials of ``sims`` need, before they run: ``(label, BatchSimulation)``
+    pairs, one per world × controller × users of a study. Returns whether anything had to be
+    compiled.
 
-    if sim._fused is None:
-        return None
-    cstate, slots, pm, vm, consts = sim._fused
-    return (cstate, slots, sim.entries, pm, sim.pm.tracks, vm, sim.vm.tracks, consts, 0,
-            _FUSED_MAX_FRAMES)
-
-
-def warm_up(jobs: Sequence[tuple]) -> bool:
-    """Compile what the trials of ``jobs`` need, before they run: each job is ``(world,
-    ControllerSpec, seed, SimOptions)``. Returns whether anything had to be compiled.
-
-    A job whose fused loop is already in the cache is skipped (the warm path costs building
-    one simulation per job). Otherwise this process compiles the fused loop (the controller's
-    kernels with it), then walks path 0 of the job (results discarded) to load or compile
+    A simulation whose fused loop is already in the cache is skipped (the warm path costs
+    building one simulation each). Otherwise this process compiles the fused loop (the
+    controller's kernels with it), then walks path 0 (results discarded) to load or compile
     whatever else a trial calls (path generator, reset policy). The trials run afterwards
     compute exactly what they would have: the warm-up only fills numba's cache and this
     process's compiled code. Worker processes started afterwards are forked with it.
     """
     from walker.simulation import fused as F
-    from walker.simulation.sim import BatchSimulation
 
     before = compiled_count()
-    for k, (world, spec, seed, options) in enumerate(jobs):
-        controller, policy = spec.build(world)
-        sim = BatchSimulation(world, controller, policy, seed=seed, n_slots=options.users or 1,
-                              options=options)
-        args = _fused_args(sim)
+    for k, (name, sim) in enumerate(sims):
+        args = sim.fused_arguments()
         if args is None or is_cached(F.run_frames, args) is not False:
             continue  # cached (or no fused loop, or unknown): the trials load what they need
-        label = f"{spec.label}, {k + 1} of {len(jobs)}" if len(jobs) > 1 else spec.label
+        label = f"{name}, {k + 1} of {len(sims)}" if len(sims) > 1 else name
         with _step(f"{label}: the fused frame loop"):
             F.run_frames.compile(tuple(_typeof(a) for a in args))
         with _step(f"{label}: a trial"):

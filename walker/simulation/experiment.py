@@ -555,10 +555,16 @@ def _warm_up(study: Study, bundles: Mapping[str, WorldBundle], *, show: bool) ->
                     key = (bundles[wf].digest, variant, n, c.label)
                     if key not in seen:
                         seen.add(key)
-                        jobs.append((world, c, study.seed, options))
+                        jobs.append((world, c, options))
     with progress_line() if show else nullcontext():
         try:
-            warm_up(jobs)
+            sims = []
+            for world, c, options in jobs:
+                controller, policy = c.build(world)
+                sims.append((c.label, BatchSimulation(world, controller, policy, seed=study.seed,
+                                                      n_slots=options.users or 1,
+                                                      options=options)))
+            warm_up(sims)
         except Exception:  # noqa: BLE001 - the trial meets the same error and records it
             pass
 

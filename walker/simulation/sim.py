@@ -483,6 +483,16 @@ class BatchSimulation:
             v_ix=v_index.arrays)
         return cstate, slots, moving(self.pm), moving(self.vm), consts
 
+    def fused_arguments(self) -> tuple | None:
+        """The arguments :meth:`advance` gives the fused loop's first call
+        (:func:`walker.simulation.fused.run_frames`), ``None`` where this simulation runs frame
+        by frame (for :func:`walker.simulation.compiling.warm_up`)."""
+        if self._fused is None:
+            return None
+        cstate, slots, pm, vm, consts = self._fused
+        return (cstate, slots, self.entries, pm, self.pm.tracks, vm, self.vm.tracks, consts, 0,
+                _FUSED_MAX_FRAMES)
+
     def advance(self) -> int:
         """Advance every live slot by one frame or more, stopping after the first frame in which
         a reset starts or a trial ends; the number of frames. Each frame is :meth:`step`'s: in
