@@ -490,6 +490,9 @@ class Reader:
             if not near:
                 self.fail(knode, None, f"not {what}: its first key is none of {hint}, ... "
                           f"(expected one of: {', '.join(sorted(allowed))}; the line is not shown)")
+            # a near miss is named, and reading ends there: the file may be none of the format's
+            # (a status file's "Name:"), so none of its other keys is listed
+            self.fail(knode, k, f"unknown key {show(k)}{suggest(k, allowed)}")
         return self.mapping(root, "", allowed, required)
 
     def seq(self, node: Node, key: str, what: str) -> list[Node]:
