@@ -61,12 +61,15 @@ def _three_rays(pose, segs, n, use, ix):
     hy = math.sin(pose[2])
     x = pose[0]
     y = pose[1]
-    if not use:  # the sweep: one test here, not one per ray (the index tuple stays unpassed)
-        return (ray_cast(x, y, hx, hy, segs, n), ray_cast(x, y, hy, -hx, segs, n),
-                ray_cast(x, y, -hy, hx, segs, n))
-    return (engine_ray_cast(x, y, hx, hy, use, ix, segs, n),
-            engine_ray_cast(x, y, hy, -hx, use, ix, segs, n),
-            engine_ray_cast(x, y, -hy, hx, use, ix, segs, n))
+    # `use is not None` is decided at compile time when use is None (inlined, the test is on
+    # arc_kernel's own argument): small worlds then compile no index query
+    if use is not None and use:
+        return (engine_ray_cast(x, y, hx, hy, use, ix, segs, n),
+                engine_ray_cast(x, y, hy, -hx, use, ix, segs, n),
+                engine_ray_cast(x, y, -hy, hx, use, ix, segs, n))
+    # the sweep: one test here, not one per ray (the index tuple stays unpassed)
+    return (ray_cast(x, y, hx, hy, segs, n), ray_cast(x, y, hy, -hx, segs, n),
+            ray_cast(x, y, -hy, hx, segs, n))
 
 
 @njit(cache=True)
@@ -86,7 +89,8 @@ def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, pus
         only the first ``pn`` / ``vn`` rows are used.
     puse, pix, vuse, vix
         Each environment's index switch and arrays (:func:`walker.geometry.visindex.engine_index`):
-        big worlds cast their rays through the index, with the same distances.
+        big worlds (``use`` True) cast their rays through the index, with the same distances;
+        ``use`` None (small worlds): the sweeps, and the index's kernels are not compiled.
     prm : (8,) float64
         Packed parameters (see :class:`ARC`).
     working : bool
@@ -151,9 +155,9 @@ class ARCState(NamedTuple):
     pn: int
     vsegs: np.ndarray
     vn: int
-    puse: bool
+    puse: bool | None
     pix: Any
-    vuse: bool
+    vuse: bool | None
     vix: Any
     prm: np.ndarray
     working: bool

@@ -275,7 +275,9 @@ def decide_frame(ps, pm, vs, vm, theta_p, theta_v, delta, prm, res):
 
 @njit(cache=True, inline="always")
 def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring, rows, prm):
-    if use:
+    # `use is not None` is decided at compile time when use is None (inlined, the test is on
+    # vispoly_kernel's own argument): small worlds then compile neither branch of the engine
+    if use is not None and use:
         k = engine_visibility(x, y, use, ix, ws, segs, n, n_static, ring, fw, iw)
     else:  # the sweep, without handing the index tuples on (a measurable cost per call)
         k = visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
@@ -302,8 +304,9 @@ def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, pr
     ``psegs`` / ``vsegs`` (B, M, 4) each slot's edges with ``pn`` / ``vn`` used and the first
     ``pns`` / ``vns`` static (moving obstacles at their current place). ``puse, pix, pws`` /
     ``vuse, vix, vws`` switch each environment's polygons to :mod:`walker.geometry.visindex`
-    (:func:`~walker.geometry.visindex.engine_index`: big worlds only, the same rings). The
-    remaining arrays are caller-owned scratch (workspace, ring, slice rows per environment, ``res``).
+    (:func:`~walker.geometry.visindex.engine_index`: big worlds only, the same rings; ``None``:
+    the sweeps, and the index's kernels are not compiled). The remaining arrays are caller-owned
+    scratch (workspace, ring, slice rows per environment, ``res``).
     """
     for b in range(decide.shape[0]):
         if not decide[b]:
@@ -336,14 +339,14 @@ class VisPolyState(NamedTuple):
     vn: int
     vns: int
     prm: np.ndarray
-    puse: bool
+    puse: bool | None
     pix: Any
     pws: Any
     pfw: np.ndarray
     piw: np.ndarray
     pring: np.ndarray
     prows: np.ndarray
-    vuse: bool
+    vuse: bool | None
     vix: Any
     vws: Any
     vfw: np.ndarray

@@ -1333,13 +1333,16 @@ def index_workspace(index: VisibilityIndex, n: int, n_static: int | None = None,
 class EngineIndex(NamedTuple):
     """What the engine's kernels take for one environment (see :func:`engine_index`).
 
-    ``use``: query through the index (the environment has at least
-    :data:`~walker.defaults.INDEX_MIN_STATIC_EDGES` static edges); ``arrays`` / ``ws``: the
-    index's arrays and a visibility workspace, or those of a placeholder that is never queried
-    (the compiled kernels need arrays of the right types either way).
+    ``use``: ``True`` to query through the index (the environment has at least
+    :data:`~walker.defaults.INDEX_MIN_STATIC_EDGES` static edges), ``None`` for the plain
+    sweeps. ``None`` rather than ``False``: a kernel's ``if use is not None`` on a None-typed
+    argument is pruned by numba at compile time, so small worlds never compile the index's
+    kernels (``False`` also selects the sweeps, but compiles both branches). ``arrays`` / ``ws``:
+    the index's arrays and a visibility workspace, or those of a placeholder that is never
+    queried (the compiled kernels need arrays of the right types either way).
     """
 
-    use: bool
+    use: bool | None
     arrays: IndexArrays
     ws: IndexWorkspace
 
@@ -1356,13 +1359,14 @@ def engine_index(env: Environment, n: int | None = None, *, use: bool | None = N
 
     ``workspace``: allocate a visibility workspace for ``n`` edges (default ``env.n_segs``:
     moving obstacles and other users included); ray casts and nearest edges need none. ``use``
-    overrides the size rule (tests force the index on small worlds). Small worlds get the
-    placeholder and never build a triangulation, so their queries run today's sweeps unchanged.
+    overrides the size rule (tests force the index on small worlds). Small worlds get
+    ``use=None`` (see :class:`EngineIndex`) and the placeholder and never build a triangulation,
+    so their queries run today's sweeps unchanged.
     """
     if use is None:
         use = env.n_static_segs >= INDEX_MIN_STATIC_EDGES
     if not use:
-        return EngineIndex(False, _placeholder().arrays, _placeholder_workspace())
+        return EngineIndex(None, _placeholder().arrays, _placeholder_workspace())
     index = index_for(env)
     ws = index.workspace(env.n_segs if n is None else n) if workspace else _placeholder_workspace()
     return EngineIndex(True, index.arrays, ws)
@@ -1378,8 +1382,10 @@ def engine_visibility(px: float, py: float, use: bool, ix: IndexArrays, ws: Inde
                       segs: np.ndarray, n: int, n_static: int, out: np.ndarray, fw: np.ndarray,
                       iw: np.ndarray) -> int:
     """:func:`index_visibility` if ``use``, else :func:`~walker.geometry.visibility.visibility_kernel_ws`
-    (``fw`` / ``iw`` its workspace); the same contract and ring either way."""
-    if use:
+    (``fw`` / ``iw`` its workspace); the same contract and ring either way. ``use``: ``True``,
+    or ``None`` / ``False`` for the sweep (:class:`EngineIndex`: ``None`` compiles only the
+    sweep)."""
+    if use is not None and use:  # pruned at compile time when use is None
         return index_visibility(px, py, ix, segs, n, n_static, out, ws)
     return visibility_kernel_ws(px, py, segs, n, n_static, out, fw, iw)
 
@@ -1387,8 +1393,9 @@ def engine_visibility(px: float, py: float, use: bool, ix: IndexArrays, ws: Inde
 @njit(cache=True)
 def engine_ray_cast(ox: float, oy: float, dx: float, dy: float, use: bool, ix: IndexArrays,
                     segs: np.ndarray, n: int) -> float:
-    """:func:`index_ray_cast` if ``use``, else :func:`walker.geometry.ray_cast` (equal values)."""
-    if use:
+    """:func:`index_ray_cast` if ``use``, else :func:`walker.geometry.ray_cast` (equal values;
+    ``use`` as in :func:`engine_visibility`)."""
+    if use is not None and use:  # pruned at compile time when use is None
         return index_ray_cast(ox, oy, dx, dy, ix, segs, n)
     return ray_cast(ox, oy, dx, dy, segs, n)
 
@@ -1396,7 +1403,8 @@ def engine_ray_cast(ox: float, oy: float, dx: float, dy: float, use: bool, ix: I
 @njit(cache=True)
 def engine_nearest_object(px: float, py: float, use: bool, ix: IndexArrays, segs: np.ndarray,
                           seg_obj: np.ndarray, n: int):
-    """:func:`index_nearest_object` if ``use``, else :func:`walker.geometry.nearest_object`."""
-    if use:
+    """:func:`index_nearest_object` if ``use``, else :func:`walker.geometry.nearest_object`
+    (``use`` as in :func:`engine_visibility`)."""
+    if use is not None and use:  # pruned at compile time when use is None
         return index_nearest_object(px, py, ix, segs, seg_obj, n)
     return nearest_object(px, py, segs, seg_obj, n)

@@ -409,13 +409,14 @@ def measure(sel, xy, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_r
     """:func:`signed_clearances` of the slots with ``sel[b]`` at ``xy[b]`` into ``dist[b, col]``
     and ``dist[b, col + 1]``; with ``use_index`` the static part through the visibility index
     (a big world, docs/visindex.md#engine; the same distances; ``h`` its exact-arithmetic
-    scratch)."""
+    scratch). ``use_index`` is ``None`` (or ``False``) for the sweeps: ``None`` compiles only
+    them (:class:`walker.geometry.visindex.EngineIndex`)."""
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
         px = xy[b, 0]
         py = xy[b, 1]
-        if use_index:
+        if use_index is not None and use_index:  # pruned at compile time when None
             ds = index_clearance(px, py, ix, segs[b], n_static_segs)
             if not index_free(px, py, ix, h):
                 ds = -ds

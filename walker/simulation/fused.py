@@ -196,9 +196,10 @@ class FrameConstants(NamedTuple):
     v_n_rings: int
     v_h: np.ndarray
     """(16,) float64 scratch of the index's exact point location."""
-    v_index: bool
-    """Find the virtual clearance through the visibility index (a big virtual world:
-    docs/visindex.md#engine)."""
+    v_index: bool | None
+    """True: find the virtual clearance through the visibility index (a big virtual world:
+    docs/visindex.md#engine); None: the sweeps (the index's kernels are then not compiled,
+    :class:`walker.geometry.visindex.EngineIndex`)."""
     v_ix: IndexArrays
     """The virtual environment's index (a placeholder unless ``v_index``)."""
 
@@ -252,7 +253,7 @@ def _begin(cstate, s, entries, pm, p_tracks, vm, v_tracks, c):
 def _classify(s, sel, pm, vm, c):
     """Measure and classify the contacts of the slots with ``sel``; True if pymunk must tell."""
     measure(sel, s.phys, pm.segs, pm.ring_xy, c.ring_off, c.n_static_segs, c.n_static_rings,
-            c.n_rings, False, c.v_ix, c.v_h, s.dist, D_STATIC)
+            c.n_rings, None, c.v_ix, c.v_h, s.dist, D_STATIC)
     measure(sel, s.virt, vm.segs, vm.ring_xy, c.v_ring_off, c.v_n_static_segs,
             c.v_n_static_rings, c.v_n_rings, c.v_index, c.v_ix, c.v_h, s.dist, D_VIRTUAL_STATIC)
     classify(sel, s.dist, c.radius_m, c.trigger_m, c.margin_m, s.code, s.need)

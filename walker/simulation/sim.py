@@ -479,7 +479,7 @@ class BatchSimulation:
             solid_segs=int(self._solid_segs), solid_rings=int(self._solid_rings),
             margin_m=float(CONTACT_MARGIN_M), v_ring_off=venv.ring_off,
             v_n_static_segs=int(venv.n_static_segs), v_n_static_rings=int(venv.n_static_rings),
-            v_n_rings=int(venv.n_rings), v_h=np.zeros(16), v_index=bool(v_index.use),
+            v_n_rings=int(venv.n_rings), v_h=np.zeros(16), v_index=v_index.use,
             v_ix=v_index.arrays)
         return cstate, slots, moving(self.pm), moving(self.vm), consts
 
@@ -815,7 +815,7 @@ class BatchSimulation:
         the metrics' clearance and the undo's crossing test (distances, not contacts)."""
         env = self.world.physical
         K.measure(sel, self.phys, self.pm.segs, self.pm.ring_xy, env.ring_off, env.n_static_segs,
-                  env.n_static_rings, env.n_rings, False, self._no_index, self._no_h, self.dist,
+                  env.n_static_rings, env.n_rings, None, self._no_index, self._no_h, self.dist,
                   K.D_STATIC)
 
     def _after_frame(self) -> None:
