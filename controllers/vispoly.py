@@ -65,9 +65,8 @@ ELIGIBILITY_MODES = ("inclusive", "strict")
 # Layout of the packed parameter vector handed to the kernels.
 _P_ROT_AWAY, _P_ROT_TOWARD, _P_TRANS_MIN, _P_TRANS_MAX, _P_CURV = 0, 1, 2, 3, 4
 _P_MIN_ANGLE, _P_BISECTOR, _P_NARROW, _P_TRANSLATION, _P_ELIGIBILITY = 5, 6, 7, 8, 9
-_P_AREA_F32 = 10  # 1: the authors' float32 slices and gains (simulation.arithmetic: authors)
-_P_CURV_F32 = 11  # their curvature rate radians(360 / (2π·r)) in float32, rad/s
-_N_P = 12
+_P_CURV_F32 = 10  # the authors' curvature rate radians(360 / (2π·r)) in float32, rad/s
+_N_P = 11
 
 # decide_frame's result vector: gains, then the chosen rows (-1: none)
 _R_ROT, _R_TRANS, _R_CURV, _R_PHYS, _R_VIRT, _R_STEER_X, _R_STEER_Y = 0, 1, 2, 3, 4, 5, 6
@@ -274,7 +273,7 @@ def decide_frame(ps, pm, vs, vm, theta_p, theta_v, delta, prm, res):
 
 
 @njit(cache=True, inline="always")
-def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring, rows, prm):
+def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring, rows, prm, f32):
     # `use is not None` is decided at compile time when use is None (inlined, the test is on
     # vispoly_kernel's own argument): small worlds then compile neither branch of the engine
     if use is not None and use:
@@ -283,7 +282,7 @@ def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring,
         k = visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
     if k <= 0:  # outside the free space (cannot happen for a legal pose) or ring overflow
         return 0
-    if prm[_P_AREA_F32] != 0.0:  # the authors' float32 rows, re-sorted from the float64 order
+    if f32 is not None and f32:  # the authors' float32 rows, re-sorted from the float64 order
         m = slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
                           prm[_P_MIN_ANGLE], rows)
         _slices_f32(rows, m, x, y, heading)
@@ -295,14 +294,17 @@ def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring,
 
 
 @njit(cache=True)
-def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, prm,
+def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, prm, f32,
                    puse, pix, pws, pfw, piw, pring, prows, vuse, vix, vws, vfw, viw, vring, vrows,
                    res, g_rot, g_trans, g_curv):
     """Vis-Poly's gains for every slot with ``decide[b]``; other slots are left untouched.
 
     ``phys``, ``virt`` (B, 3) are the pre-update poses, ``delta`` (B, 3) the virtual entry deltas,
     ``psegs`` / ``vsegs`` (B, M, 4) each slot's edges with ``pn`` / ``vn`` used and the first
-    ``pns`` / ``vns`` static (moving obstacles at their current place). ``puse, pix, pws`` /
+    ``pns`` / ``vns`` static (moving obstacles at their current place). ``f32``: True computes the
+    slices and gains in the authors' float32 (``simulation.arithmetic: authors``), None in float64
+    (None rather than False: numba prunes ``f32 is not None`` at compile time for a None-typed
+    argument, so float64 runs never compile the float32 code). ``puse, pix, pws`` /
     ``vuse, vix, vws`` switch each environment's polygons to :mod:`walker.geometry.visindex`
     (:func:`~walker.geometry.visindex.engine_index`: big worlds only, the same rings; ``None``:
     the sweeps, and the index's kernels are not compiled). The remaining arrays are caller-owned
@@ -312,10 +314,10 @@ def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, pr
         if not decide[b]:
             continue
         pm = _polygon_slices(phys[b, 0], phys[b, 1], phys[b, 2], psegs[b], pn, pns, puse, pix,
-                             pws, pfw, piw, pring, prows, prm)
+                             pws, pfw, piw, pring, prows, prm, f32)
         vm = _polygon_slices(virt[b, 0], virt[b, 1], virt[b, 2], vsegs[b], vn, vns, vuse, vix,
-                             vws, vfw, viw, vring, vrows, prm)
-        if prm[_P_AREA_F32] != 0.0:
+                             vws, vfw, viw, vring, vrows, prm, f32)
+        if f32 is not None and f32:  # pruned at compile time when None
             decide_frame_f32(prows, pm, vrows, vm, phys[b, 0], phys[b, 1], phys[b, 2], delta[b],
                              prm, res)
         else:
@@ -339,6 +341,7 @@ class VisPolyState(NamedTuple):
     vn: int
     vns: int
     prm: np.ndarray
+    f32: bool | None
     puse: bool | None
     pix: Any
     pws: Any
@@ -463,6 +466,7 @@ class VisPoly(BaseController):
         self._prm = packed_params(self.params)
         self._res = np.zeros(_N_R)
         self._scratch: tuple[_Scratch, _Scratch] | None = None
+        self._f32: bool | None = None  # vispoly_kernel's f32: True, or None for float64
 
     def bind(self, world: World, n_slots: int) -> None:
         """Allocate the gain buffers and the visibility scratch for ``world``'s environments;
@@ -470,7 +474,7 @@ class VisPoly(BaseController):
         (docs/model.md#arithmetic)."""
         super().bind(world, n_slots)
         self._scratch = tuple(_Scratch(e, e.n_segs) for e in (world.physical, world.virtual))
-        self._prm[_P_AREA_F32] = 0.0
+        self._f32 = None
         if world.rules.authors_arithmetic:
             changed = [k for k in ("bisector", "narrow", "translation", "eligibility")
                        if self.params[k] != self.PARAMS[k].default]
@@ -479,7 +483,7 @@ class VisPoly(BaseController):
                     f"controller {self.name!r}: simulation.arithmetic 'authors' computes the "
                     f"authors' code in their float32; {', '.join(changed)} other than the "
                     "default (their code) has no such counterpart (use arithmetic: float64)")
-            self._prm[_P_AREA_F32] = 1.0
+            self._f32 = True
             self._prm[_P_CURV_F32] = float(curvature_rate_f32(float(self.params["curvature_radius_m"])))
 
     def decide(self, obs: Observation) -> Gains:
@@ -497,7 +501,7 @@ class VisPoly(BaseController):
         sp, sv = self._scratch
         return VisPolyState(obs.decide, obs.physical_pose, obs.virtual_pose, obs.virtual_delta,
                             p.segs, p.n_segs, p.n_static_segs, v.segs, v.n_segs, v.n_static_segs,
-                            self._prm, sp.use, sp.ix, sp.ws, sp.fw, sp.iw, sp.ring, sp.rows,
+                            self._prm, self._f32, sp.use, sp.ix, sp.ws, sp.fw, sp.iw, sp.ring, sp.rows,
                             sv.use, sv.ix, sv.ws, sv.fw, sv.iw, sv.ring, sv.rows, self._res,
                             g.rotation, g.translation, g.curvature_rad_per_s)
 

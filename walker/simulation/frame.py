@@ -111,7 +111,7 @@ TRACE_COLUMNS = (
 @njit(cache=True)
 def prepare_frame(
     live, mode, reset_timer, post_dyn, cursor, n_entries, entries, q_pos, q_len, queue,
-    prev, entry, delta, decide, from_path, authors=False,
+    prev, entry, delta, decide, from_path, authors=None,
 ):
     """Timer management and the next entry of every live slot (docs/model.md#frame-loop).
 
@@ -119,7 +119,9 @@ def prepare_frame(
     is true where the controller must be asked (normal mode). With ``authors`` (``simulation.
     arithmetic: authors``) the virtual turn dθ is measured as the authors' ``user_state::step``
     does, in float32 (:func:`walker.geometry.float32.virtual_turn_f32`): for two float32 entry
-    headings it is then exactly their dθ (docs/model.md#arithmetic).
+    headings it is then exactly their dθ (docs/model.md#arithmetic). ``authors`` None (or
+    False): float64; None rather than False because numba prunes ``authors is not None`` at
+    compile time for a None-typed argument, so float64 runs never compile the float32 branch.
     """
     for b in range(live.shape[0]):
         if not live[b]:
@@ -146,7 +148,7 @@ def prepare_frame(
             from_path[b] = True
         delta[b, 0] = entry[b, 0] - prev[b, 0]
         delta[b, 1] = entry[b, 1] - prev[b, 1]
-        if authors:
+        if authors is not None and authors:  # pruned at compile time when None
             delta[b, 2] = virtual_turn_f32(np.float32(prev[b, 2]), np.float32(entry[b, 2]))
         else:
             delta[b, 2] = signed_angle(math.cos(prev[b, 2]), math.sin(prev[b, 2]),
@@ -307,7 +309,7 @@ def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, reset
 
 @njit(cache=True)
 def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn, phys,
-                 virt, old_phys, old_virt, dt, authors=False, authors_double_cos=True):
+                 virt, old_phys, old_virt, dt, authors=None, authors_double_cos=True):
     """Pose update of every live slot (docs/model.md#gains).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
@@ -316,7 +318,8 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, r
     ``reset_gain·dθ + reset_turn`` (the freeze-turn's fixed turn per frame) and the virtual pose
     stays frozen (docs/model.md#reset-execution). With ``authors`` (``simulation.arithmetic:
     authors``) the same update in the authors' float32 (:func:`_motion_f32` with
-    ``authors_double_cos``, docs/model.md#arithmetic).
+    ``authors_double_cos``, docs/model.md#arithmetic); ``authors`` None or False: float64 (None
+    compiles only that, as in :func:`prepare_frame`).
     """
     for b in range(live.shape[0]):
         if not live[b]:
@@ -324,7 +327,7 @@ def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, r
         for i in range(3):
             old_phys[b, i] = phys[b, i]
             old_virt[b, i] = virt[b, i]
-        if authors:
+        if authors is not None and authors:  # pruned at compile time when None
             _motion_f32(b, decide[b], delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn,
                         phys, virt, dt, authors_double_cos)
             continue

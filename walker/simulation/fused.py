@@ -164,8 +164,9 @@ class FrameConstants(NamedTuple):
     """Rules, user and physical-environment constants of a simulation."""
 
     dt: float
-    authors: bool
-    """``simulation.arithmetic: authors`` (docs/model.md#arithmetic)."""
+    authors: bool | None
+    """True: ``simulation.arithmetic: authors`` (docs/model.md#arithmetic); None: float64 (the
+    float32 branches are then not compiled, :func:`walker.simulation.frame.prepare_frame`)."""
     authors_double_cos: bool
     max_still: int
     walk_after: int

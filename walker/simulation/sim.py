@@ -329,6 +329,9 @@ class BatchSimulation:
         self._authors_turn_step = float(turn_step_f32(user.turn_speed_rad_per_s, user.timestep_s))
         # ... and the pose update's cos of the authors' build of this controller
         self._authors_double_cos = getattr(controller, "authors_pose_cos", "double") == "double"
+        # the kernels' authors switch: True, or None (not False) for float64, so that numba
+        # compiles no float32 branch (frame.prepare_frame)
+        self._authors = True if self.rules.authors_arithmetic else None
         controller.bind(world, B)
         policy.bind(world, B)
         # the user is a body circle and a buffer circle in both spaces; their contacts are what
@@ -466,7 +469,7 @@ class BatchSimulation:
         venv = self.world.virtual
         v_index = engine_index(venv)
         consts = F.FrameConstants(
-            dt=float(self.dt), authors=bool(self.rules.authors_arithmetic),
+            dt=float(self.dt), authors=self._authors,
             authors_double_cos=bool(self._authors_double_cos), max_still=int(self._max_still),
             walk_after=int(self._walk_after),
             body=bool(rules.body), corner_normal=bool(rules.corner_normal),
@@ -761,7 +764,7 @@ class BatchSimulation:
         K.prepare_frame(self.live, self.mode, self.reset_timer, self.post_dyn, self.cursor,
                         self.n_entries, self.entries, self.q_pos, self.q_len, self.queue,
                         self.prev, self.entry, self.delta, self.decide, self.from_path,
-                        self.rules.authors_arithmetic)
+                        self._authors)
         for m in (pm, vm):
             if m.k:
                 K.advance_moving(self.live, self.from_path, self.cursor, m.tracks, m.track_len,
@@ -775,7 +778,7 @@ class BatchSimulation:
         K.apply_motion(self.live, self.decide, self.delta, self.entry, gains.rotation,
                        gains.translation, gains.curvature_rad_per_s, self.reset_gain,
                        self.reset_turn, self.phys, self.virt, self.old_phys, self.old_virt,
-                       self.dt, self.rules.authors_arithmetic, self._authors_double_cos)
+                       self.dt, self._authors, self._authors_double_cos)
         if self.users > 1:  # the others' bodies move with them (lockstep: one frame for all)
             self._place_users(self.live, set_old=True)
         # every contact from pymunk, at the step (docs/model.md#contact-truth)
