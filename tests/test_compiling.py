@@ -113,3 +113,45 @@ def test_warm_up_skips_a_cached_study(capsys):
         assert compiling.warm_up(job()) is False  # nothing compiled the second time
     assert out.getvalue() == ""
     assert np.isfinite(compiling.compile_seconds())
+
+
+def test_a_none_switch_is_pruned_at_compile_time():
+    """What the kernels' None switches rely on (walker.geometry.visindex.EngineIndex): numba
+    does not compile the branch ``if use is not None`` for a None-typed argument, also inside an
+    inlined function called with that argument itself."""
+
+    @njit(cache=False)
+    def heavy(x):
+        return x + 1.0
+
+    @njit(cache=False, inline="always")
+    def switch(x, use):
+        if use is not None and use:
+            return heavy(x)
+        return x
+
+    @njit(cache=False)
+    def kernel(x, use):
+        return switch(x, use)
+
+    with event.install_recorder("numba:compile") as rec:
+        assert kernel(1.0, None) == 1.0
+    names = {ev.data["dispatcher"].py_func.__name__ for _, ev in rec.buffer}
+    assert "kernel" in names and "heavy" not in names
+    assert kernel(1.0, True) == 2.0 and kernel(1.0, False) == 1.0
+
+
+def test_exp1_hands_the_fused_loop_none_switches():
+    """exp1 (small worlds, float64): the index's and the float32 switches are None, so its
+    first run compiles neither (docs/model.md#compilation)."""
+    from walker.files.worldfile import load_world
+    from walker.simulation.experiment import ControllerSpec
+    from walker.simulation.sim import SimOptions
+
+    world = load_world("worlds/exp1.yaml")
+    controller, policy = ControllerSpec(name="vispoly").build(world)
+    sim = sim_module.BatchSimulation(world, controller, policy, seed=1, n_slots=1,
+                                     options=SimOptions(users=1))
+    cstate, consts = sim.fused_arguments()[0], sim.fused_arguments()[7]
+    assert consts.v_index is None and consts.authors is None
+    assert cstate.puse is None and cstate.vuse is None and cstate.f32 is None
