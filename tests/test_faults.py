@@ -314,8 +314,6 @@ def test_import_escapes_control_characters_in_names(tmp_path):
 
 # --- 11. a CSV of blank lines --------------------------------------------------------------------
 def test_a_csv_of_blank_lines_is_read_in_little_memory(tmp_path):
-    import resource
-
     from walker.files.worldcheck import MAX_CSV_BYTES
 
     (tmp_path / "t.csv").write_bytes(b"5,5\n" + b"\n" * (MAX_CSV_BYTES - 16))
@@ -324,11 +322,14 @@ def test_a_csv_of_blank_lines_is_read_in_little_memory(tmp_path):
         "schema: 1\nphysical:\n  boundary: [[0, 0], [10, 0], [10, 10], [0, 10]]\n"
         "  moving_obstacles:\n    - {radius_m: 0.5, motion: trajectory, trajectory: t.csv}\n"
         "virtual:\n  boundary: [[0, 0], [20, 0], [20, 20], [0, 20]]\n")
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    proc = _cli("validate", str(world))
+    # the child's own peak (RUSAGE_CHILDREN would hold the largest of every earlier child)
+    code = ("import resource, sys; from walker.cli import main; rc = main(['validate', "
+            f"{str(world)!r}]); print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss); "
+            "sys.exit(rc)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    assert max(peak_kib, before) < 1_000_000  # KiB: the 64 MiB file, not 7 GB of line objects
+    peak_kib = int(proc.stdout.split()[-1])
+    assert peak_kib < 1_000_000  # KiB: the 64 MiB file, not 7 GB of line objects
 
 
 @settings(max_examples=300, deadline=None)
