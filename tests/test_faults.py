@@ -322,14 +322,21 @@ def test_a_csv_of_blank_lines_is_read_in_little_memory(tmp_path):
         "schema: 1\nphysical:\n  boundary: [[0, 0], [10, 0], [10, 10], [0, 10]]\n"
         "  moving_obstacles:\n    - {radius_m: 0.5, motion: trajectory, trajectory: t.csv}\n"
         "virtual:\n  boundary: [[0, 0], [20, 0], [20, 20], [0, 20]]\n")
-    # the child's own peak (RUSAGE_CHILDREN would hold the largest of every earlier child)
-    code = ("import resource, sys; from walker.cli import main; rc = main(['validate', "
-            f"{str(world)!r}]); print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss); "
-            "sys.exit(rc)")
+    small = tmp_path / "small.yaml"  # the same world with a one-row CSV: what validating costs
+    (tmp_path / "s.csv").write_text("5,5\n")
+    small.write_text(world.read_text().replace("t.csv", "s.csv"))
+    # the validating process's own peaks, after the small world and after the big one: a peak
+    # alone is not the process's (Linux carries the forking test worker's resident size over
+    # exec into the child's ru_maxrss: 1 GB late in the suite), and RUSAGE_CHILDREN would hold
+    # every earlier child's
+    code = ("import resource, sys; from walker.cli import main; peak = lambda: print(resource."
+            "getrusage(resource.RUSAGE_SELF).ru_maxrss); "
+            f"rc = main(['validate', {str(small)!r}]); peak(); "
+            f"rc += main(['validate', {str(world)!r}]); peak(); sys.exit(rc)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    peak_kib = int(proc.stdout.split()[-1])
-    assert peak_kib < 1_000_000  # KiB: the 64 MiB file, not 7 GB of line objects
+    small_kib, big_kib = (int(v) for v in proc.stdout.split() if v.isdigit())
+    assert big_kib - small_kib < 500_000  # KiB: the 64 MiB file, not 7 GB of line objects
 
 
 @settings(max_examples=300, deadline=None)
