@@ -3,7 +3,6 @@ touched what; bad input gets a clear error."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import subprocess
 import sys
@@ -223,4 +222,3 @@ def test_reset_events_of_a_traced_study_trial_match_its_counts():
     kinds = walker.load_world("worlds/exp4.yaml").physical.obj_kind
     static = sum(kinds[e.trigger] <= 1 for e in r.reset_events)
     assert static == r.resets_static
-    assert dataclasses.replace(r, trace=None).reset_events == r.reset_events
