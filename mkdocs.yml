@@ -14,6 +14,7 @@ nav:
   - World format: world-format.md
   - Studies: studies.md
   - Model: model.md
+  - Drivers: drivers.md
   - Visibility index: visindex.md
   - Controllers: controllers.md
   - Resets: resets.md

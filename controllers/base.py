@@ -11,11 +11,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar
 
 from walker.errors import ConfigError
 from walker.observation import Gains, Observation
 from walker.params import Param, Scalar, resolve_params
+from walker.protocol import ControllerProtocol
 from walker.world import World
 
 __all__ = ["Controller", "BaseController", "param_table"]
@@ -26,27 +27,13 @@ def param_table(*params: Param) -> dict[str, Param]:
     return {p.name: p for p in params}
 
 
-@runtime_checkable
-class Controller(Protocol):
-    """What the simulation needs from a redirection controller."""
-
-    name: ClassVar[str]
-    default_reset: ClassVar[str]
-    PARAMS: ClassVar[Mapping[str, Param]]
-    params: Mapping[str, Scalar]
-
-    def bind(self, world: World, n_slots: int) -> None:
-        """Prepare for ``world`` with ``n_slots`` slots (allocate per-slot state)."""
-
-    def start_trial(self, slot: int) -> None:
-        """A new trial starts in ``slot``: forget that slot's memory."""
-
-    def decide(self, obs: Observation) -> Gains:
-        """Gains for the slots with ``obs.decide``; others are ignored by the simulation."""
+Controller = ControllerProtocol
+"""The controller protocol (declared with the reset policy's in :mod:`walker.protocol`)."""
 
 
 class BaseController(ABC):
-    """Parameter validation and gain buffers shared by the bundled controllers.
+    """Parameter validation, gain buffers and a default for every member of
+    :class:`walker.protocol.ControllerProtocol`, shared by the bundled controllers.
 
     Subclasses set ``name``, ``PARAMS``, ``default_reset`` and implement :meth:`decide`. Keyword
     arguments override ``PARAMS`` defaults; unknown names, out-of-range values and bounds in the

@@ -1,10 +1,10 @@
 """Per-frame cost breakdown of the simulation loop: where the microseconds go.
 
 Wraps each stage of ``BatchSimulation.advance`` with a timer and runs full trials of Experiment 1
-in one process: in the fused loop (the default) the compiled frames (``walker.simulation.fused``:
-frame kernels and controller together), the two pymunk spaces, contact decoding, the reset policy
-and reset start; with ``--per-frame`` (``SimOptions(fused=False)``) each kernel of
-``walker.simulation.frame`` and the controller of ``BatchSimulation.step`` separately. Prints µs
+in one process: the compiled frames (``walker.simulation.loop.run_frames``: frame kernels and,
+many frames per call, the controller's compiled decision), the two pymunk spaces, contact
+decoding, the reset policy and reset start; with ``--per-frame`` (``SimOptions(fused=False)``)
+one frame per call, the controller's Python ``decide`` and pymunk asked every contact. Prints µs
 per batch frame and per trial frame for each stage, and the share of the loop. Timers add ~0.3 µs
 per call, so the "other" row (Python glue) is slightly inflated.
 
@@ -22,7 +22,7 @@ from walker.controllers import make_controller
 from walker.files.worldfile import load_world
 from walker.resets import make_reset_policy
 from walker.simulation import frame as K
-from walker.simulation import fused as F
+from walker.simulation import loop as L
 from walker.simulation import sim as S
 from walker.simulation.physics import BatchSpace
 
@@ -59,10 +59,8 @@ def main() -> None:
     sim = S.BatchSimulation(world, ctrl, policy, seed=0, n_slots=args.slots, options=options)
     list(sim.run(range(2)))  # compile and warm up
     trials = [sim.generate(i) for i in range(args.paths)]
-    for name in ("prepare_frame", "advance_moving", "place_moving", "apply_motion",
-                 "undo_frame", "end_frame", "start_resets"):
-        setattr(S.K, name, timed(name, getattr(K, name)))
-    S.F.run_frames = timed("fused frames (compiled)", F.run_frames)
+    S.K.start_resets = timed("start_resets", K.start_resets)
+    S.L.run_frames = timed("frame loop (compiled)", L.run_frames)
     ctrl.decide = timed(f"controller ({args.controller})", ctrl.decide)
     policy.directions = timed("reset policy", policy.directions)
     BatchSpace.step = timed("pymunk spaces (set, step)", BatchSpace.step)
@@ -84,7 +82,7 @@ def main() -> None:
     frames = sum(r.frames for r in sim.run_trials(trials))
     wall = time.perf_counter() - t0
     loop = totals.pop("step (all)")
-    loop_kind = "per-frame loop" if args.per_frame else f"fused loop, {advances} advance calls"
+    loop_kind = "one frame per call" if args.per_frame else f"{advances} advance calls"
     print(f"{args.controller} on {Path(args.world).stem}: {frames} trial frames, {calls} batch "
           f"frames ({args.slots} slots, {loop_kind}), {frames / wall:,.0f} frames/s overall")
     print(f"{'stage':<34} {'µs/batch frame':>15} {'µs/trial frame':>15} {'share':>7}")

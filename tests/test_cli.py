@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+import walker
 from walker.cli import main
 from walker.simulation.sim import RESULT_FIELDS
 
@@ -84,6 +85,39 @@ def test_run_unwritable_out(capsys):
                  "--out", "/proc/walker-cannot-write-here"])
     assert code == 2
     assert "cannot write to output folder" in capsys.readouterr().err
+
+
+def test_a_folder_of_another_version_is_refused_naming_it(tmp_path, capsys):
+    """Resuming a folder an older walker wrote says which version wrote it and what changed in
+    trials.csv's columns since (walker.simulation.results.COLUMN_HISTORY)."""
+    out = tmp_path / "o"
+    base = ["run", str(ROOT / "worlds/exp1.yaml"), "--paths", "1", "--out", str(out),
+            "--workers", "1", "--controller", "none"]
+    assert main(base) == 0
+    capsys.readouterr()
+    manifest = json.loads((out / "study.json").read_text())
+    manifest["walker"] = "0.2.0"
+    (out / "study.json").write_text(json.dumps(manifest))
+    assert main(base) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    assert f"{out}: written by walker 0.2.0; this is walker {walker.__version__}" in err
+    assert "0.3.0 added guarded_resets, pause_releases, max_distance_to_center_m" in err
+
+
+def test_the_trials_columns_are_recorded_in_their_history():
+    """A change of trials.csv's columns must add a COLUMN_HISTORY line (and a CHANGELOG entry):
+    these are the columns of the newest line's version."""
+    from walker.simulation.results import COLUMN_HISTORY
+
+    assert RESULT_FIELDS[:8] == ("world", "controller", "reset_policy", "users", "path", "user",
+                                 "seed", "resets")
+    assert len(RESULT_FIELDS) == 43 and COLUMN_HISTORY[-1][0] == "0.3.0", (
+        "trials.csv's columns changed: add a line to walker.simulation.results.COLUMN_HISTORY "
+        "and to CHANGELOG.md, then update this test")
+    version, added, removed = COLUMN_HISTORY[-1]
+    assert set(added) <= set(RESULT_FIELDS) and not set(removed) & set(RESULT_FIELDS)
+    assert version in (ROOT / "CHANGELOG.md").read_text()
 
 
 def test_run_refuses_a_folder_of_another_study(tmp_path, capsys):

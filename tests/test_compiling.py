@@ -94,7 +94,7 @@ def test_wall_time_excludes_compilation(monkeypatch):
 
 def test_warm_up_skips_a_cached_study(capsys):
     from walker.files.worldfile import load_world
-    from walker.simulation import fused as F
+    from walker.simulation import loop as F
     from walker.simulation.experiment import ControllerSpec
     from walker.simulation.sim import SimOptions
 
@@ -152,6 +152,7 @@ def test_exp1_hands_the_fused_loop_none_switches():
     controller, policy = ControllerSpec(name="vispoly").build(world)
     sim = sim_module.BatchSimulation(world, controller, policy, seed=1, n_slots=1,
                                      options=SimOptions(users=1))
-    cstate, consts = sim.fused_arguments()[0], sim.fused_arguments()[7]
-    assert consts.v_index is None and consts.authors is None
+    cstate, _, pm, vm, consts = sim.fused_arguments()[:5]
+    assert pm.use_index is None and vm.use_index is None
+    assert consts.authors is None and consts.tracked is None
     assert cstate.puse is None and cstate.vuse is None and cstate.f32 is None

@@ -30,10 +30,44 @@ from walker.geometry.visindex import engine_index
 from walker.simulation import frame as K
 from walker.simulation.physics import BatchSpace
 from walker.simulation.sim import BatchSimulation, SimOptions
+from walker.simulation.state import EnvArrays
 from walker.types import MovingObstacleSpec, frozen_array
-from walker.world import Environment
+from walker.world import Environment, place_moving_obstacles
 
 NO, YES, ASK = K.ANSWER_NO, K.ANSWER_YES, K.ANSWER_ASK
+
+
+_PROBE = BatchSimulation(walker.load_world(walker.bundled_world("exp1")), walker.make_controller("none"),
+                         walker.make_reset_policy("r2c"), seed=0, n_slots=1)
+"""Whose state structs K.classify takes (walker's own types: numba's cache of a kernel keeps the
+types it was compiled for, and a type of this test module would break every other process's
+loading of that cache)."""
+
+
+def _env_arrays(e: Environment, segs: np.ndarray, rings: np.ndarray, use) -> EnvArrays:
+    """Environment ``e`` with the given per-slot edges and rings, as K.measure takes it."""
+    ix = engine_index(e, use=use)
+    k = len(e.moving_obstacles)
+    i0 = np.zeros((0, k), dtype=np.int64)  # moving-obstacle state: K.measure reads none of it
+    return EnvArrays(k=k, sync=np.zeros(k, dtype=np.int64), loop=np.zeros(k, dtype=np.bool_),
+                     tracks=np.zeros((0, k, 1, 2)), track_len=i0, idx=i0, pause=i0, still=i0,
+                     cool=i0, centres=np.zeros((0, k, 2)), old_centres=np.zeros((0, k, 2)),
+                     released=np.zeros(0, dtype=np.int64),
+                     radii=np.ascontiguousarray(e.moving_radii),
+                     sides=np.ascontiguousarray(e.moving_sides), segs=segs, ring_xy=rings,
+                     ring_off=e.ring_off, seg_obj=e.seg_obj, obj_kind=e.obj_kind,
+                     n_segs=int(e.n_segs), n_rings=int(e.n_rings),
+                     n_static_segs=int(e.n_static_segs), n_static_rings=int(e.n_static_rings),
+                     ring_static=int(e.ring_off[e.n_static_rings]), use_index=ix.use,
+                     ix=ix.arrays, h=np.zeros(16))
+
+
+def _classify(sel, dist, radius, buffer):
+    code = np.zeros((len(sel), K.N_CONTACTS), dtype=np.int64)
+    K.classify(sel, _PROBE.s._replace(dist=dist, code=code, need=np.zeros(2, dtype=np.bool_)),
+               _PROBE.c._replace(radius_m=float(radius), trigger_m=float(buffer),
+                                 margin_m=float(CONTACT_MARGIN_M)), False)
+    return code
 
 
 def _codes(sim: BatchSimulation, sel: np.ndarray) -> np.ndarray:
@@ -42,13 +76,8 @@ def _codes(sim: BatchSimulation, sel: np.ndarray) -> np.ndarray:
     dist = np.full((sim.n_slots, 4), np.nan)
     for xy, m, e, col in ((sim.phys, sim.pm, w.physical, K.D_STATIC),
                           (sim.virt, sim.vm, w.virtual, K.D_VIRTUAL_STATIC)):
-        ix = engine_index(e)
-        K.measure(sel, xy, m.segs, m.ring_xy, e.ring_off, e.n_static_segs, e.n_static_rings,
-                  e.n_rings, ix.use, ix.arrays, np.zeros(16), dist, col)
-    code = np.zeros((sim.n_slots, K.N_CONTACTS), dtype=np.int64)
-    K.classify(sel, dist, w.user.radius_m, w.user.trigger_distance_m, CONTACT_MARGIN_M, code,
-               np.zeros(2, dtype=np.bool_))
-    return code
+        K.measure(sel, xy, _env_arrays(e, m.segs, m.ring_xy, None), dist, col)
+    return _classify(sel, dist, w.user.radius_m, w.user.trigger_distance_m)
 
 
 class _Audit:
@@ -171,9 +200,8 @@ def _points_near(env_: Environment, centres: np.ndarray, radius: float,
     """Points where a circle's contact is hardest to tell: on the lines of edges beyond their
     ends, at vertices, a hair inside and outside the radius, deep inside solids."""
     segs, rings = env_.slot_arrays(1)
-    K.place_moving(np.ones(1, dtype=np.bool_), centres[None], env_.moving_radii,
-                   env_.moving_sides, segs, rings, env_.n_static_segs,
-                   int(env_.ring_off[env_.n_static_rings]))
+    place_moving_obstacles(segs[0], rings[0], centres, env_.moving_radii, env_.moving_sides,
+                           env_.n_static_segs, int(env_.ring_off[env_.n_static_rings]))
     out = []
     for ax, ay, bx, by in segs[0]:
         d = np.array([bx - ax, by - ay])
@@ -229,11 +257,9 @@ def test_pymunk_and_the_pre_test_at_adversarial_points(seed):
     all_segs = np.repeat(segs[None], n, axis=0)
     all_rings = np.repeat(rings[None], n, axis=0)
     sel = np.ones(n, dtype=np.bool_)
-    K.measure(sel, pts, all_segs, all_rings, e.ring_off, e.n_static_segs, e.n_static_rings,
-              e.n_rings, False, engine_index(e, use=False).arrays, np.zeros(16), dist, 0)
+    K.measure(sel, pts, _env_arrays(e, all_segs, all_rings, False), dist, 0)
     dist[:, 2:] = np.inf  # no virtual world here
-    code = np.zeros((n, K.N_CONTACTS), dtype=np.int64)
-    K.classify(sel, dist, radius, buffer, CONTACT_MARGIN_M, code, np.zeros(2, dtype=np.bool_))
+    code = _classify(sel, dist, radius, buffer)
     asked = 0
     for b in range(n):
         s_all = min(dist[b, 0], dist[b, 1])

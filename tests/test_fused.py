@@ -131,7 +131,7 @@ def test_borrowed_arrays_are_the_same_memory_and_leak_nothing():
 
     from numba import njit
 
-    from walker.simulation.fused import _borrowed
+    from walker.simulation.loop import _borrowed
 
     class Inner(NamedTuple):
         x: np.ndarray

@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 FLOORS = [
     ("walker.types", "walker.errors", "walker.params", "walker.defaults", "walker.registry"),
     ("walker.geometry.kernels", "walker.geometry", "walker.world", "walker.observation",
-     "walker.files", "walker.files.yamlfile", "walker.files.worldcheck", "walker.files.atomic"),
+     "walker.files", "walker.files.yamlfile", "walker.files.worldcheck", "walker.files.atomic",
+     "walker.protocol"),
     ("walker.geometry.visibility", "walker.geometry.visindex", "walker.geometry.potential"),
     ("walker.paths", "walker.resets", "walker.controllers"),
     ("walker.files.worldfile", "walker.files.worldgen", "walker.files.bundle",

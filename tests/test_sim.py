@@ -261,19 +261,17 @@ def test_antiparallel_target_fix():
     from walker.simulation.frame import start_resets
 
     def reset(fix):
-        phys = np.array([[0.0, 0.0, 0.0]])
-        virt = np.zeros((1, 3))
-        q = np.zeros((1, 81, 3))
-        ints = [np.zeros(1, dtype=np.int64) for _ in range(7)]
-        q_pos, q_len, mode, timer, resets, rframes, post = ints
-        gain = np.zeros(1)
-        stall = np.zeros(1, dtype=np.int64)
-        start_resets(np.array([0]), np.array([[-1.0, 0.0]]), phys, virt, q, q_pos, q_len, mode,
-                     timer, gain, np.zeros(1), False, resets, rframes, 80, DELTA, fix, post, 10,
-                     np.zeros(1, dtype=np.bool_), np.zeros((1, 0), dtype=np.int64), 1,
-                     np.zeros((1, 0), dtype=np.int64), 30, np.zeros((1, 0), dtype=np.int64),
-                     stall)
-        return gain[0], q[0, :, 2]
+        world = make_world(env(box(-5, -5, 5, 5).tolist()), env(box(-20, -20, 20, 20).tolist()))
+        sim = BatchSimulation(world, make_controller("none"), make_reset_policy("r2c"), seed=0,
+                              n_slots=1)
+        assert sim.n_turn == 80 and sim.queue.shape[1] == 81
+        sim.phys[0] = (0.0, 0.0, 0.0)
+        sim.virt[0] = (0.0, 0.0, 0.0)
+        r = sim.r._replace(n_turn=80, turn_step=DELTA, antiparallel_fix=fix, freeze=False,
+                           exact=False, authors=None)
+        start_resets(np.array([0]), np.array([[-1.0, 0.0]]), np.zeros(1, dtype=np.bool_), sim.s,
+                     sim.pm.arrays, sim.vm.arrays, r)
+        return sim.reset_gain[0], sim.queue[0, :81, 2]
 
     g, h = reset(True)
     assert g == pytest.approx(0.5)  # a half turn during the 360° virtual turn

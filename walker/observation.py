@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from walker.types import UserSpec
 from walker.world import Environment
@@ -198,7 +200,7 @@ class Gains:
 def compiled_decide(state) -> None:
     """A controller's decision for one frame, called from compiled code (docs/model.md#frame-loop).
 
-    The simulation's fused frame loop (:mod:`walker.simulation.fused`) runs many frames per call
+    The simulation's frame loop (:mod:`walker.simulation.loop`) runs many frames per call
     into compiled code; it calls ``compiled_decide(state)`` where the Python loop would call
     ``controller.decide(obs)``. ``state`` is what the controller's ``compiled_state(obs)`` returned:
     a ``typing.NamedTuple`` of its own class holding the observation's arrays, the controller's
@@ -207,3 +209,12 @@ def compiled_decide(state) -> None:
     ``decide`` would. Called from Python, it is not implemented.
     """
     raise NotImplementedError("compiled_decide runs in compiled code only")
+
+
+@overload(compiled_decide)
+def _no_compiled_decision(state):
+    """``compiled_decide(None)``: no compiled decision (the frame loop pauses for the gains
+    before it could call this; registered so that the loop types for a None state)."""
+    if isinstance(state, types.NoneType):
+        return lambda state: None
+    return None

@@ -36,6 +36,7 @@ from walker.types import (
 )
 
 __all__ = ["Environment", "World", "ObjectKind", "regular_polygon", "place_moving_obstacles",
+           "place_polygon", "unit_polygon",
            "CENTER_CHOICES"]
 
 SOLID_FRAME_M = 1000.0
@@ -315,6 +316,34 @@ class Environment:
 
 
 @njit(cache=True)
+def unit_polygon(n: int, unit: np.ndarray) -> None:
+    """The unit vertices of a regular n-gon into ``unit[:n]``: vertex j at angle 2πj/n (vertex 0
+    on +x), counter-clockwise."""
+    for j in range(n):
+        a = 2.0 * math.pi * j / n
+        unit[j, 0] = math.cos(a)
+        unit[j, 1] = math.sin(a)
+
+
+@njit(cache=True)
+def place_polygon(segs: np.ndarray, ring_xy: np.ndarray, cx: float, cy: float, r: float,
+                  unit: np.ndarray, n: int, s: int, v: int) -> None:
+    """One moving obstacle's polygon (one slot): the ring ``ring_xy[v:v+n]`` around (cx, cy) of
+    radius r from :func:`unit_polygon`'s vertices, and its edges ``segs[s:s+n]`` clockwise, so
+    free space stays on their left (edge j from vertex (n-j) % n to n-j-1)."""
+    for j in range(n):
+        ring_xy[v + j, 0] = cx + r * unit[j, 0]
+        ring_xy[v + j, 1] = cy + r * unit[j, 1]
+    for j in range(n):
+        i0 = v + (n - j) % n
+        i1 = v + n - j - 1
+        segs[s + j, 0] = ring_xy[i0, 0]
+        segs[s + j, 1] = ring_xy[i0, 1]
+        segs[s + j, 2] = ring_xy[i1, 0]
+        segs[s + j, 3] = ring_xy[i1, 1]
+
+
+@njit(cache=True)
 def place_moving_obstacles(
     segs: np.ndarray,
     ring_xy: np.ndarray,
@@ -324,30 +353,17 @@ def place_moving_obstacles(
     n_static_segs: int,
     n_static_ring_vertices: int,
 ) -> None:
-    """Rewrite the moving obstacles' rings and edges (one slot) for centres (K, 2).
-
-    Rings are counter-clockwise regular polygons (vertex 0 on +x); edges are clockwise so free space
-    stays on their left.
-    """
+    """Rewrite the moving obstacles' rings and edges (one slot) for centres (K, 2)
+    (:func:`place_polygon` each)."""
+    if centres.shape[0] == 0:
+        return
+    unit = np.empty((int(sides.max()), 2))
     s = n_static_segs
     v = n_static_ring_vertices
     for k in range(centres.shape[0]):
         n = sides[k]
-        cx = centres[k, 0]
-        cy = centres[k, 1]
-        r = radii[k]
-        for j in range(n):
-            a = 2.0 * math.pi * j / n
-            ring_xy[v + j, 0] = cx + r * math.cos(a)
-            ring_xy[v + j, 1] = cy + r * math.sin(a)
-        # clockwise edges: reverse ring order, so edge j goes from vertex (n-j) % n to (n-j-1) % n
-        for j in range(n):
-            i0 = (n - j) % n
-            i1 = n - j - 1
-            segs[s + j, 0] = ring_xy[v + i0, 0]
-            segs[s + j, 1] = ring_xy[v + i0, 1]
-            segs[s + j, 2] = ring_xy[v + i1, 0]
-            segs[s + j, 3] = ring_xy[v + i1, 1]
+        unit_polygon(n, unit)
+        place_polygon(segs, ring_xy, centres[k, 0], centres[k, 1], radii[k], unit, n, s, v)
         s += n
         v += n
 

@@ -36,6 +36,7 @@ body squeezed between obstacles), the one with the largest clearance along the w
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -49,7 +50,7 @@ from walker.defaults import (
 )
 from walker.geometry import facing_normal, point_segment_distance, segments_intersect
 
-__all__ = ["escape_directions", "escape_margin_rad", "escape_lookahead_m"]
+__all__ = ["EscapeRule", "escape_directions", "escape_margin_rad", "escape_lookahead_m"]
 
 _SAMPLES = 4  # points checked along each of the three headings
 
@@ -106,17 +107,37 @@ def _away(ux, uy, nrm, n_nrm):
     return best
 
 
-@njit(cache=True)
-def escape_directions(slots, dirs, phys, segs, n_walk, n_segs, seg_obj, n_objects, need_m,
-                      trigger_m, corner_normal, length, margin, walk_only, changed):
-    """Replace, in place, each ``dirs[i]`` (slot ``slots[i]``) that fails the escape's checks.
+class EscapeRule(NamedTuple):
+    """The escape's geometry and thresholds for one simulation (:func:`escape_directions`)."""
 
-    ``segs[b, :n_walk]`` is the geometry the body (or centre) must keep ``need_m`` from;
-    ``segs[b, :n_segs]`` all physical geometry (for the facing test, objects ``seg_obj``).
+    n_walk: int
+    """``segs[b, :n_walk]`` is the geometry the body (or centre) must keep ``need_m`` from."""
+    n_segs: int
+    """``segs[b, :n_segs]`` is all physical geometry (for the facing test)."""
+    seg_obj: np.ndarray
+    """Each edge's object."""
+    n_objects: int
+    need_m: float
+    trigger_m: float
+    corner_normal: bool
+    length_m: float
+    """The look-ahead (:func:`escape_lookahead_m`)."""
+    margin_rad: float
+    """The facing margin (:func:`escape_margin_rad`)."""
+
+
+@njit(cache=True)
+def escape_directions(slots, dirs, phys, segs, rule, walk_only, changed):
+    """Replace, in place, each ``dirs[i]`` (slot ``slots[i]``) that fails the escape's checks
+    (:class:`EscapeRule` ``rule``).
+
     With ``walk_only`` only the walkable check applies (a stalled reset under rules without the
     escape: the smallest change that ends the loop). ``changed[i]`` says whether the direction
     was replaced.
     """
+    n_walk, n_segs, seg_obj, n_objects = rule.n_walk, rule.n_segs, rule.seg_obj, rule.n_objects
+    need_m, trigger_m, corner_normal = rule.need_m, rule.trigger_m, rule.corner_normal
+    length, margin = rule.length_m, rule.margin_rad
     n_steps = int(math.pi / ESCAPE_SEARCH_STEP_RAD + 0.5)
     ca = math.cos(margin)
     sa = math.sin(margin)

@@ -177,7 +177,7 @@ def warm_up(sims: Sequence[tuple[str, object]]) -> bool:
     compute exactly what they would have: the warm-up only fills numba's cache and this
     process's compiled code. Worker processes started afterwards are forked with it.
     """
-    from walker.simulation import fused as F
+    from walker.simulation import loop as F
 
     before = compiled_count()
     for k, (name, sim) in enumerate(sims):

@@ -13,7 +13,6 @@ content does not depend on the schedule, the number of workers or interruptions 
 
 from __future__ import annotations
 
-import csv
 import ctypes
 import dataclasses
 import json
@@ -35,7 +34,9 @@ from walker.errors import ConfigError, SamplingError, WalkerError
 from walker.files.atomic import atomic_write
 from walker.files.bundle import WorldBundle, bundle_world, load_bundle
 from walker.params import Scalar
-from walker.simulation.sim import RESULT_FIELDS, BatchSimulation, SimOptions, TrialResult
+from walker.simulation.results import ResultsFile as _ResultsFile
+from walker.simulation.results import TrialResult, column_changes, read_trials
+from walker.simulation.sim import BatchSimulation, SimOptions
 
 __all__ = [
     "ControllerSpec",
@@ -221,7 +222,7 @@ def _run_task(task: _Task) -> list[TrialResult]:
             sim = BatchSimulation(world, controller, policy, seed=task.seed,
                                   n_slots=len(task.paths), options=task.options)
             users = sim.users
-            if getattr(controller, "carries_memory", False):  # one chain over the run's paths
+            if controller.carries_memory:  # one chain over the run's paths
                 results = list(sim.run(task.paths))
             else:
                 while len(trials) < len(task.paths):  # generated once, for the first controller
@@ -302,101 +303,7 @@ def _failed(world: str, task: _Task, spec: ControllerSpec, reason: str) -> list[
     ) for path in task.paths for u in range(n)]
 
 
-# --- the results file --------------------------------------------------------------------------
-def _format(value) -> str:
-    if isinstance(value, float):  # numpy's float64 too, whose repr is 'np.float64(1.0)'
-        return repr(float(value))
-    return str(value)
-
-
-class _ResultsFile:
-    """``trials.csv`` opened for appending; every row is flushed and fsynced when written."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.done: dict[tuple[str, str, int, int, int], dict[str, str]] = {}
-        if path.exists():
-            self._recover()
-        new = not path.exists() or path.stat().st_size == 0
-        self._fh = open(path, "a", newline="", encoding="utf-8")  # noqa: SIM115
-        self._writer = csv.writer(self._fh)
-        if new:
-            self._writer.writerow(RESULT_FIELDS)
-            self._sync()
-
-    def _recover(self) -> None:
-        """Read finished rows; drop a torn last line left by a killed run."""
-        data = self.path.read_bytes()
-        if data and not data.endswith(b"\n"):
-            data = data[: data.rfind(b"\n") + 1]
-            # aside, then renamed: a kill meanwhile leaves the file as it was, never truncated
-            atomic_write(self.path, lambda tmp: tmp.write_bytes(data), fsync=True)
-        try:
-            text = data.decode("utf-8")
-        except UnicodeDecodeError as e:
-            line = data[: e.start].count(b"\n") + 1
-            raise ConfigError(f"{self.path}:{line}: not a walker trials file (bytes that are not "
-                              "UTF-8 text)") from None
-        reader = csv.DictReader(text.splitlines())
-        header = reader.fieldnames or []
-        if header and set(header) != set(RESULT_FIELDS):
-            missing = [f for f in RESULT_FIELDS if f not in header]
-            extra = [f for f in header if f not in RESULT_FIELDS]
-            what = "; ".join(filter(None, (
-                f"missing {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}"
-                if missing else "", f"unknown {', '.join(extra[:4])}" if extra else "")))
-            raise ConfigError(f"{self.path}: not a trials file of this walker version (columns "
-                              f"differ: {what}); use another --out folder")
-        for row in reader:
-            if None in row.values() or None in row:
-                raise ConfigError(f"{self.path}: not a walker trials file (a row has "
-                                  f"{'fewer' if None in row.values() else 'more'} cells than "
-                                  "the header)")
-            try:
-                key = _key(row)
-            except ValueError:
-                bad = next(k for k in ("users", "path", "user") if not row[k].strip().isdigit())
-                raise ConfigError(f"{self.path}:{reader.line_num}: not a walker trials file "
-                                  f"({bad} {row[bad]!r} is not a whole number)") from None
-            self.done[key] = row
-
-    def _sync(self) -> None:
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
-
-    def append(self, results: Iterable[TrialResult]) -> None:
-        try:
-            for r in results:
-                row = r.row()
-                self._writer.writerow([_format(row[f]) for f in RESULT_FIELDS])
-                self.done[(r.world, r.controller, r.users, r.path, r.user)] = {
-                    f: _format(row[f]) for f in RESULT_FIELDS}
-            self._sync()
-        except OSError as e:  # a full disk: the rows written so far stay, the next run resumes
-            raise ConfigError(f"cannot write {self.path}: {e.strerror or e}; the trials written "
-                              "before are kept, and the same command resumes the run") from None
-
-    def close(self) -> None:
-        self._fh.close()
-
-    def canonicalise(self) -> None:
-        """Rewrite the file in (world, controller, path) order, atomically."""
-        def write(tmp: Path) -> None:
-            with open(tmp, "w", newline="", encoding="utf-8") as fh:
-                w = csv.writer(fh)
-                w.writerow(RESULT_FIELDS)
-                for key in sorted(self.done):
-                    w.writerow([self.done[key][f] for f in RESULT_FIELDS])
-
-        atomic_write(self.path, write, fsync=True)
-
-
-def read_trials(path: str | Path) -> list[dict[str, str]]:
-    """Rows of a ``trials.csv`` (as strings)."""
-    with open(path, newline="", encoding="utf-8") as fh:
-        return list(csv.DictReader(fh))
-
-
+# --- the results file (walker.simulation.results) ----------------------------------------------
 def _check_manifest(out: Path, study: Study, bundles: Mapping[str, WorldBundle]) -> None:
     manifest = study.manifest(bundles)
     path = out / MANIFEST_FILE
@@ -413,6 +320,14 @@ def _check_manifest(out: Path, study: Study, bundles: Mapping[str, WorldBundle])
         if not isinstance(old, dict):
             raise ConfigError(f"{path}: not a study manifest (a JSON {type(old).__name__}, "
                               "expected an object); use another --out folder")
+        wrote = old.get("walker")
+        if wrote != manifest["walker"]:
+            changed = column_changes(str(wrote)) if isinstance(wrote, str) else ""
+            raise ConfigError(
+                f"{out}: written by walker {wrote if isinstance(wrote, str) else '(unknown)'}; "
+                f"this is walker {manifest['walker']}"
+                + (f" (trials.csv's columns changed since: {changed})" if changed else "")
+                + "; see CHANGELOG.md, and use another --out folder")
         if old != manifest:
             diff = [k for k in {**old, **manifest} if old.get(k) != manifest.get(k)]
             raise ConfigError(
@@ -482,11 +397,6 @@ def _folder_lock(out: Path) -> Iterator[None]:
 
 
 # --- running -------------------------------------------------------------------------------------
-def _key(row: Mapping[str, str]) -> tuple[str, str, int, int, int]:
-    """A trials.csv row's identity: world, controller, users, path, user (canonical order)."""
-    return (row["world"], row["controller"], int(row["users"]), int(row["path"]), int(row["user"]))
-
-
 def _tasks(study: Study, done, slots: int, bundles: Mapping[str, WorldBundle], *,
            split: bool = False) -> Iterator[_Task]:
     """The study's unfinished trials as tasks of at most ``slots`` paths, made as they are taken:

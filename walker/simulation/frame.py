@@ -1,23 +1,28 @@
 """Compiled kernels of one frame for a batch of trial slots (docs/model.md#frame-loop).
 
-:mod:`walker.simulation.sim` calls them in this order every frame::
+The loop (:func:`walker.simulation.loop.run_frames`) calls them in this order every frame::
 
     prepare_frame     timers, next entry (reset queue first, then the path), virtual deltas
+                      (a tracking driver: the tracked pose's motion instead)
     advance_moving    moving obstacles: one step, or in step with the user's path entries
-    controller.decide gains for the slots in normal mode (pre-update poses)
+    decide            gains for the slots in normal mode (pre-update poses): the controller's
+                      compiled decision, or the driver's from outside
     apply_motion      new physical / virtual poses from the gains (docs/model.md#gains)
-    BatchSpace.step   pymunk moves every body; its contacts are read after the step
+    place_users       the other users' bodies where those users are now
+    measure, classify the contacts the centre's signed distances decide; pymunk the others
+    resolve           the frame's contacts
     undo_frame        undo (docs/model.md#contact) or consume the entry
     (again)           a trial with an undone step: its contacts where its users end the frame
     end_frame         contacts counted, the reset trigger (docs/model.md#facing)
-    policy            reset directions for the slots whose reset starts this frame
+    record_metrics    the per-trial metrics
+    policy            reset directions for the slots whose reset starts this frame (Python)
     start_resets      the virtual 360° turn with the long-way physical turn (docs/model.md#reset-execution)
 
-All state lives in arrays over slots (the attributes of
-:class:`walker.simulation.sim.BatchSimulation`, :class:`walker.simulation.fused.SlotArrays`); a
-kernel touches only slots with ``live[b]`` (or a mask it is given). The fused loop
-(:mod:`walker.simulation.fused`) runs the same kernels for many frames per call and steps pymunk
-only where :func:`classify` cannot tell pymunk's answer (docs/model.md#fused-loop).
+Kernels take the state structs of :mod:`walker.simulation.state`: ``s`` the batch's
+:class:`~walker.simulation.state.SlotArrays`, ``pm`` / ``vm`` / ``e`` an environment's
+:class:`~walker.simulation.state.EnvArrays`, ``c`` the
+:class:`~walker.simulation.state.FrameConstants`. A kernel touches only slots with ``live[b]``
+(or a mask it is given).
 """
 
 from __future__ import annotations
@@ -47,7 +52,7 @@ from walker.geometry.float32 import (
     virtual_turn_f32,
 )
 from walker.geometry.visindex import index_clearance, index_free
-from walker.world import ObjectKind
+from walker.world import ObjectKind, place_polygon, unit_polygon
 
 __all__ = [
     "MODE_OK",
@@ -85,6 +90,10 @@ SYNC_FRAME = 0  # obstacle advances one track point per frame, pauses at resets 
 _MOVING = ObjectKind.MOVING  # numba sees module ints as constants
 SYNC_PATH = 1  # obstacle is where the track says after the user's consumed entries (docs/model.md#orca)
 SYNC_USER = 2  # another user's body: the simulation puts it where that user is (place_users)
+TURN_DONE_RAD = 1e-9
+"""A tracked reset's turn is done within this of its end: the turn made is summed from the
+tracked headings' differences, whose rounding would otherwise leave a turn made in full a hair
+short."""
 
 TRACE_COLUMNS = (
     "frame", "t_s", "phys_x", "phys_y", "phys_heading_rad", "virt_x", "virt_y",
@@ -109,160 +118,179 @@ TRACE_COLUMNS = (
 
 
 @njit(cache=True)
-def prepare_frame(
-    live, mode, reset_timer, post_dyn, cursor, n_entries, entries, q_pos, q_len, queue,
-    prev, entry, delta, decide, from_path, authors=None,
-):
+def prepare_frame(s, c):
     """Timer management and the next entry of every live slot (docs/model.md#frame-loop).
 
     Reset entries (queued by :func:`start_resets`) come before the path's entries. ``decide[b]``
-    is true where the controller must be asked (normal mode). With ``authors`` (``simulation.
-    arithmetic: authors``) the virtual turn dθ is measured as the authors' ``user_state::step``
-    does, in float32 (:func:`walker.geometry.float32.virtual_turn_f32`): for two float32 entry
-    headings it is then exactly their dθ (docs/model.md#arithmetic). ``authors`` None (or
-    False): float64; None rather than False because numba prunes ``authors is not None`` at
-    compile time for a None-typed argument, so float64 runs never compile the float32 branch.
+    is true where the controller must be asked (normal mode). With ``c.authors``
+    (``simulation.arithmetic: authors``) the virtual turn dθ is measured as the authors'
+    ``user_state::step`` does, in float32 (:func:`walker.geometry.float32.virtual_turn_f32`): for
+    two float32 entry headings it is then exactly their dθ (docs/model.md#arithmetic).
+    ``c.authors`` None: float64; None rather than False because numba prunes ``authors is not
+    None`` at compile time for a None-typed field, so float64 runs never compile the float32
+    branch. With ``c.tracked`` the motion is the tracked pose's instead (:func:`_tracked_delta`).
     """
-    for b in range(live.shape[0]):
-        if not live[b]:
-            decide[b] = False
+    for b in range(s.live.shape[0]):
+        if not s.live[b]:
+            s.decide[b] = False
             continue
-        if mode[b] == MODE_RESET:
-            if reset_timer[b] != 0:
-                reset_timer[b] -= 1
+        tracked = c.tracked is not None and c.tracked  # pruned at compile time when None
+        if s.mode[b] == MODE_RESET:
+            if tracked:
+                if s.turn_left[b, 0] <= TURN_DONE_RAD:
+                    s.mode[b] = MODE_OK
+            elif s.reset_timer[b] != 0:
+                s.reset_timer[b] -= 1
             else:
-                mode[b] = MODE_OK
-        elif post_dyn[b] > 0:
-            post_dyn[b] -= 1
-        if q_pos[b] < q_len[b]:
-            j = q_pos[b]
-            entry[b, 0] = queue[b, j, 0]
-            entry[b, 1] = queue[b, j, 1]
-            entry[b, 2] = queue[b, j, 2]
-            from_path[b] = False
+                s.mode[b] = MODE_OK
+        elif s.post_dyn[b] > 0:
+            s.post_dyn[b] -= 1
+        s.decide[b] = s.mode[b] == MODE_OK
+        if tracked:
+            _tracked_delta(b, s)
+            continue
+        if s.q_pos[b] < s.q_len[b]:
+            j = s.q_pos[b]
+            for i in range(3):
+                s.entry[b, i] = s.queue[b, j, i]
+            s.from_path[b] = False
         else:
-            c = cursor[b]
-            entry[b, 0] = entries[b, c, 0]
-            entry[b, 1] = entries[b, c, 1]
-            entry[b, 2] = entries[b, c, 2]
-            from_path[b] = True
-        delta[b, 0] = entry[b, 0] - prev[b, 0]
-        delta[b, 1] = entry[b, 1] - prev[b, 1]
-        if authors is not None and authors:  # pruned at compile time when None
-            delta[b, 2] = virtual_turn_f32(np.float32(prev[b, 2]), np.float32(entry[b, 2]))
+            j = s.cursor[b]
+            for i in range(3):
+                s.entry[b, i] = s.entries[b, j, i]
+            s.from_path[b] = True
+        s.delta[b, 0] = s.entry[b, 0] - s.prev[b, 0]
+        s.delta[b, 1] = s.entry[b, 1] - s.prev[b, 1]
+        if c.authors is not None and c.authors:  # pruned at compile time when None
+            s.delta[b, 2] = virtual_turn_f32(np.float32(s.prev[b, 2]), np.float32(s.entry[b, 2]))
         else:
-            delta[b, 2] = signed_angle(math.cos(prev[b, 2]), math.sin(prev[b, 2]),
-                                       math.cos(entry[b, 2]), math.sin(entry[b, 2]))
-        decide[b] = mode[b] == MODE_OK
+            s.delta[b, 2] = signed_angle(math.cos(s.prev[b, 2]), math.sin(s.prev[b, 2]),
+                                         math.cos(s.entry[b, 2]), math.sin(s.entry[b, 2]))
 
 
 @njit(cache=True)
-def advance_moving(live, from_path, cursor, tracks, track_len, sync, loop, idx, pause, still,
-                   cool, max_still, walk_after, centres, old_centres, released):
-    """Environment step of the moving obstacles (docs/model.md#moving-obstacles).
+def _tracked_delta(b, s):
+    """A tracking driver's frame (docs/drivers.md): the virtual motion the tracked physical motion
+    would be without redirection (the physical step turned into the virtual frame, the same turn)
+    in ``delta``, and ``entry`` the virtual pose it leads to. Controllers decide on it as on a
+    path's next entry."""
+    dx = s.tracked[b, 0] - s.phys[b, 0]
+    dy = s.tracked[b, 1] - s.phys[b, 1]
+    dth = signed_angle(math.cos(s.phys[b, 2]), math.sin(s.phys[b, 2]),
+                       math.cos(s.tracked[b, 2]), math.sin(s.tracked[b, 2]))
+    rot = s.virt[b, 2] - s.phys[b, 2]
+    cr = math.cos(rot)
+    sr = math.sin(rot)
+    s.delta[b, 0] = cr * dx - sr * dy
+    s.delta[b, 1] = sr * dx + cr * dy
+    s.delta[b, 2] = dth
+    s.entry[b, 0] = s.virt[b, 0] + s.delta[b, 0]
+    s.entry[b, 1] = s.virt[b, 1] + s.delta[b, 1]
+    s.entry[b, 2] = wrap_angle(s.virt[b, 2] + dth)
+    s.from_path[b] = False
+
+
+@njit(cache=True)
+def advance_moving(s, e, c):
+    """Environment step of the moving obstacles of ``e`` (docs/model.md#moving-obstacles).
 
     SYNC_FRAME obstacles take the next track point unless paused (they hold the last point, or
     start over when ``loop``). ``still`` counts the frames of the current pause (restarts
-    included); when it reaches ``max_still`` the obstacle walks on and cannot pause again for
-    ``walk_after`` frames (``cool``; docs/model.md#moving-pause), and ``released[b]`` counts it.
-    SYNC_PATH obstacles sit where
-    their track says after the entries the user will have consumed at the end of this frame, so
-    they freeze with the virtual world during resets and stay collision-free with the user's ORCA
-    path (docs/model.md#orca).
+    included); when it reaches ``c.max_still`` the obstacle walks on and cannot pause again for
+    ``c.walk_after`` frames (``cool``; docs/model.md#moving-pause), and ``released[b]`` counts it.
+    SYNC_PATH obstacles sit where their track says after the entries the user will have consumed
+    at the end of this frame, so they freeze with the virtual world during resets and stay
+    collision-free with the user's ORCA path (docs/model.md#orca).
     """
-    for b in range(live.shape[0]):
-        if not live[b]:
+    for b in range(s.live.shape[0]):
+        if not s.live[b]:
             continue
-        for k in range(tracks.shape[1]):
-            if sync[k] == SYNC_USER:
+        for k in range(e.k):
+            if e.sync[k] == SYNC_USER:
                 continue
-            old_centres[b, k, 0] = centres[b, k, 0]
-            old_centres[b, k, 1] = centres[b, k, 1]
-            n = track_len[b, k]
-            if sync[k] == SYNC_PATH:
-                c = cursor[b] + (1 if from_path[b] else 0)
-                if c > n - 1:
-                    c = n - 1
+            e.old_centres[b, k, 0] = e.centres[b, k, 0]
+            e.old_centres[b, k, 1] = e.centres[b, k, 1]
+            n = e.track_len[b, k]
+            if e.sync[k] == SYNC_PATH:
+                j = s.cursor[b] + (1 if s.from_path[b] else 0)
+                if j > n - 1:
+                    j = n - 1
             else:
-                if pause[b, k] > 0:
-                    pause[b, k] -= 1
-                    still[b, k] += 1
-                    if still[b, k] >= max_still:
-                        pause[b, k] = 0
-                        cool[b, k] = walk_after
-                        released[b] += 1
+                if e.pause[b, k] > 0:
+                    e.pause[b, k] -= 1
+                    e.still[b, k] += 1
+                    if e.still[b, k] >= c.max_still:
+                        e.pause[b, k] = 0
+                        e.cool[b, k] = c.walk_after
+                        e.released[b] += 1
                     continue
-                still[b, k] = 0
-                if cool[b, k] > 0:
-                    cool[b, k] -= 1
-                c = idx[b, k]
-                nxt = c + 1
+                e.still[b, k] = 0
+                if e.cool[b, k] > 0:
+                    e.cool[b, k] -= 1
+                j = e.idx[b, k]
+                nxt = j + 1
                 if nxt >= n:
-                    nxt = 0 if loop[k] else n - 1
-                idx[b, k] = nxt
-            centres[b, k, 0] = tracks[b, k, c, 0]
-            centres[b, k, 1] = tracks[b, k, c, 1]
+                    nxt = 0 if e.loop[k] else n - 1
+                e.idx[b, k] = nxt
+            e.centres[b, k, 0] = e.tracks[b, k, j, 0]
+            e.centres[b, k, 1] = e.tracks[b, k, j, 1]
 
 
 @njit(cache=True)
-def place_users(live, phys, others, present, park_x, park_y, centres, old_centres, k0, set_old):
-    """Put the other users' bodies of every live slot where those users are now (slot
-    ``others[b, j]`` is body ``k0 + j`` of slot b); a user who has left is parked far outside the
-    room. With ``set_old`` the bodies' previous centres are kept as ``old_centres`` first (the
+def place_users(sel, s, pm, c, set_old):
+    """Put the other users' bodies of the slots with ``sel[b]`` where those users are now (slot
+    ``others[b, j]`` is body ``c.first_body + j`` of slot b), their polygons too, and the
+    observation's ``others_pose`` / ``others_present``; a user who has left is parked far outside
+    the room. With ``set_old`` the bodies' previous centres are kept as ``old_centres`` first (the
     pymunk step moves them from there)."""
-    for b in range(live.shape[0]):
-        if not live[b]:
+    for b in range(sel.shape[0]):
+        if not sel[b]:
             continue
-        for j in range(others.shape[1]):
-            k = k0 + j
+        for j in range(s.others.shape[1]):
+            k = c.first_body + j
             if set_old:
-                old_centres[b, k, 0] = centres[b, k, 0]
-                old_centres[b, k, 1] = centres[b, k, 1]
-            o = others[b, j]
-            if present[o]:
-                centres[b, k, 0] = phys[o, 0]
-                centres[b, k, 1] = phys[o, 1]
+                pm.old_centres[b, k, 0] = pm.centres[b, k, 0]
+                pm.old_centres[b, k, 1] = pm.centres[b, k, 1]
+            o = s.others[b, j]
+            if s.live[o]:
+                pm.centres[b, k, 0] = s.phys[o, 0]
+                pm.centres[b, k, 1] = s.phys[o, 1]
             else:
-                centres[b, k, 0] = park_x
-                centres[b, k, 1] = park_y
+                pm.centres[b, k, 0] = c.park_x
+                pm.centres[b, k, 1] = c.park_y
+    place_moving(sel, pm)
+    for b in range(sel.shape[0]):
+        for j in range(s.others.shape[1]):
+            o = s.others[b, j]
+            for i in range(3):
+                s.others_pose[b, j, i] = s.phys[o, i]
+            s.others_present[b, j] = s.live[o]
 
 
 @njit(cache=True)
-def place_moving(live, centres, radii, sides, segs, ring_xy, n_static_segs, n_static_ring_vertices):
-    """Rewrite the moving obstacles' polygons of every live slot (docs/model.md#moving-obstacles)."""
-    if centres.shape[1] == 0:
+def place_moving(sel, e):
+    """Rewrite the moving obstacles' polygons of the slots with ``sel[b]``
+    (:func:`walker.world.place_polygon`, docs/model.md#moving-obstacles)."""
+    if e.k == 0:
         return
-    unit = np.empty((int(sides.max()), 2))  # a polygon's unit vertices, the same for every slot
-    s = n_static_segs
-    v = n_static_ring_vertices
-    for k in range(centres.shape[1]):
-        n = sides[k]
-        for j in range(n):
-            a = 2.0 * math.pi * j / n
-            unit[j, 0] = math.cos(a)
-            unit[j, 1] = math.sin(a)
-        for b in range(live.shape[0]):
-            if not live[b]:
-                continue
-            for j in range(n):
-                ring_xy[b, v + j, 0] = centres[b, k, 0] + radii[k] * unit[j, 0]
-                ring_xy[b, v + j, 1] = centres[b, k, 1] + radii[k] * unit[j, 1]
-            for j in range(n):  # clockwise edges keep free space on their left
-                i0 = v + (n - j) % n
-                i1 = v + n - j - 1
-                segs[b, s + j, 0] = ring_xy[b, i0, 0]
-                segs[b, s + j, 1] = ring_xy[b, i0, 1]
-                segs[b, s + j, 2] = ring_xy[b, i1, 0]
-                segs[b, s + j, 3] = ring_xy[b, i1, 1]
-        s += n
-        v += n
+    unit = np.empty((int(e.sides.max()), 2))  # a polygon's unit vertices, the same for every slot
+    s0 = e.n_static_segs
+    v0 = e.ring_static
+    for k in range(e.k):
+        n = e.sides[k]
+        unit_polygon(n, unit)
+        for b in range(sel.shape[0]):
+            if sel[b]:
+                place_polygon(e.segs[b], e.ring_xy[b], e.centres[b, k, 0], e.centres[b, k, 1],
+                              e.radii[k], unit, n, s0, v0)
+        s0 += n
+        v0 += n
 
 
 @njit(cache=True)
-def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn, phys, virt,
-                dt, double_cos):
+def _motion_f32(b, s, c):
     """The authors' pose update (``user_state::step``, ``src/user_state.cpp`` at 1978288) in
-    float32, for one slot.
+    float32, for slot b.
 
     Their heading is kept as they keep it (``fmod(θ, 2π)`` after a redirected or reset turn,
     negative values included, unwrapped otherwise; a freeze-turn's fixed ``reset_turn`` per reset
@@ -271,33 +299,34 @@ def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, reset
     controllers' redirected turns never have gain 1). Gains arrive as float32 values.
 
     The step ``x_off = cos(θ)·dpos`` calls an unqualified ``cos`` of a float, which resolves
-    differently in different builds of the same file: ``double_cos`` is C's double ``cos``, the
-    product then taken in double and rounded once (their ARC build); otherwise ``cosf`` and a
-    float product (their Vis-Poly build). Each matches its own trace step for step.
+    differently in different builds of the same file: ``c.authors_double_cos`` is C's double
+    ``cos``, the product then taken in double and rounded once (their ARC build); otherwise
+    ``cosf`` and a float product (their Vis-Poly build). Each matches its own trace step for step.
     """
     f32 = np.float32
+    delta, phys, virt, entry = s.delta, s.phys, s.virt, s.entry
     dx = f32(delta[b, 0])
     dy = f32(delta[b, 1])
     dpos = math.sqrt(dx * dx + dy * dy)
     dth = f32(delta[b, 2])
     th = f32(phys[b, 2])
     two_pi = TWO_PI_F32
-    if normal:
-        g = f32(g_rot[b])
+    if s.decide[b]:
+        g = f32(s.g_rot[b])
         if dth != 0.0:
             th = th + dth * g
             if g != 1.0:
                 th = fmod_f32(th, two_pi)
         if dpos != 0.0:
-            dpos = dpos * f32(g_trans[b])
-            if curv[b] != 0.0:
-                th = th + f32(dt) * f32(curv[b])
+            dpos = dpos * f32(s.g_trans[b])
+            if s.g_curv[b] != 0.0:
+                th = th + f32(c.dt) * f32(s.g_curv[b])
         virt[b, 0] = entry[b, 0]
         virt[b, 1] = entry[b, 1]
         virt[b, 2] = fmod_f32(f32(entry[b, 2]), two_pi)
     else:
-        th = fmod_f32(th + dth * f32(reset_gain[b]) + f32(reset_turn[b]), two_pi)
-    if double_cos:
+        th = fmod_f32(th + dth * f32(s.reset_gain[b]) + f32(s.reset_turn[b]), two_pi)
+    if c.authors_double_cos:
         td = np.float64(th)
         phys[b, 0] = f32(phys[b, 0]) + f32(math.cos(td) * np.float64(dpos))
         phys[b, 1] = f32(phys[b, 1]) + f32(math.sin(td) * np.float64(dpos))
@@ -308,45 +337,81 @@ def _motion_f32(b, normal, delta, entry, g_rot, g_trans, curv, reset_gain, reset
 
 
 @njit(cache=True)
-def apply_motion(live, decide, delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn, phys,
-                 virt, old_phys, old_virt, dt, authors=None, authors_double_cos=True):
+def _tracked_motion(b, s, c):
+    """A tracking driver's pose update (docs/drivers.md): the physical pose is the tracked one;
+    the virtual pose follows it through the gains, the inverse of :func:`apply_motion`'s walker
+    (the virtual turn is the physical turn less the curvature, over the rotation gain; the
+    virtual step the physical one over the translation gain, turned into the virtual frame).
+    Resetting: the virtual position holds, its heading turns the physical turn over the reset
+    gain (none for the freeze-turn), and ``turn_left[b, 0]`` shrinks by the physical turn made in
+    the reset's direction (``turn_left[b, 1]``, ±1; :func:`start_resets`)."""
+    dx = s.tracked[b, 0] - s.phys[b, 0]
+    dy = s.tracked[b, 1] - s.phys[b, 1]
+    dth = s.delta[b, 2]
+    th_p = wrap_angle(s.tracked[b, 2])
+    if s.decide[b]:
+        turn = dth
+        if dx != 0.0 or dy != 0.0:
+            turn -= s.g_curv[b] * c.dt
+        turn = turn / s.g_rot[b] if s.g_rot[b] != 0.0 else 0.0
+        th_v = s.virt[b, 2] + turn
+        g_t = s.g_trans[b] if s.g_trans[b] != 0.0 else 1.0
+        rot = th_v - th_p
+        cr = math.cos(rot)
+        sr = math.sin(rot)
+        s.virt[b, 0] += (cr * dx - sr * dy) / g_t
+        s.virt[b, 1] += (sr * dx + cr * dy) / g_t
+        s.virt[b, 2] = wrap_angle(th_v)
+    else:
+        if s.reset_gain[b] > 0.0:
+            s.virt[b, 2] = wrap_angle(s.virt[b, 2] + dth / s.reset_gain[b])
+        s.turn_left[b, 0] -= dth * s.turn_left[b, 1]
+    s.phys[b, 0] = s.tracked[b, 0]
+    s.phys[b, 1] = s.tracked[b, 1]
+    s.phys[b, 2] = th_p
+
+
+@njit(cache=True)
+def apply_motion(s, c):
     """Pose update of every live slot (docs/model.md#gains).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
     (turning frames), then on walking frames the curvature rate turns it ``curv·dt`` before the
     step of ``g_trans·|Δp|`` along the new heading. Reset mode: the physical heading turns
     ``reset_gain·dθ + reset_turn`` (the freeze-turn's fixed turn per frame) and the virtual pose
-    stays frozen (docs/model.md#reset-execution). With ``authors`` (``simulation.arithmetic:
-    authors``) the same update in the authors' float32 (:func:`_motion_f32` with
-    ``authors_double_cos``, docs/model.md#arithmetic); ``authors`` None or False: float64 (None
-    compiles only that, as in :func:`prepare_frame`).
+    stays frozen (docs/model.md#reset-execution). With ``c.authors`` (``simulation.arithmetic:
+    authors``) the same update in the authors' float32 (:func:`_motion_f32`,
+    docs/model.md#arithmetic); with ``c.tracked``, :func:`_tracked_motion`.
     """
-    for b in range(live.shape[0]):
-        if not live[b]:
+    phys, virt, delta = s.phys, s.virt, s.delta
+    for b in range(s.live.shape[0]):
+        if not s.live[b]:
             continue
         for i in range(3):
-            old_phys[b, i] = phys[b, i]
-            old_virt[b, i] = virt[b, i]
-        if authors is not None and authors:  # pruned at compile time when None
-            _motion_f32(b, decide[b], delta, entry, g_rot, g_trans, curv, reset_gain, reset_turn,
-                        phys, virt, dt, authors_double_cos)
+            s.old_phys[b, i] = phys[b, i]
+            s.old_virt[b, i] = virt[b, i]
+        if c.tracked is not None and c.tracked:  # pruned at compile time when None
+            _tracked_motion(b, s, c)
+            continue
+        if c.authors is not None and c.authors:  # pruned at compile time when None
+            _motion_f32(b, s, c)
             continue
         dth = delta[b, 2]
         dpos = math.hypot(delta[b, 0], delta[b, 1])
         th = phys[b, 2]
-        if decide[b]:
+        if s.decide[b]:
             if dth != 0.0:
-                th += g_rot[b] * dth
+                th += s.g_rot[b] * dth
             if dpos != 0.0:
-                th += curv[b] * dt
-                d = g_trans[b] * dpos
+                th += s.g_curv[b] * c.dt
+                d = s.g_trans[b] * dpos
                 phys[b, 0] += d * math.cos(th)
                 phys[b, 1] += d * math.sin(th)
-            virt[b, 0] = entry[b, 0]
-            virt[b, 1] = entry[b, 1]
-            virt[b, 2] = wrap_angle(entry[b, 2])
+            virt[b, 0] = s.entry[b, 0]
+            virt[b, 1] = s.entry[b, 1]
+            virt[b, 2] = wrap_angle(s.entry[b, 2])
         else:
-            th += reset_gain[b] * dth + reset_turn[b]
+            th += s.reset_gain[b] * dth + s.reset_turn[b]
             if dpos != 0.0:
                 phys[b, 0] += dpos * math.cos(th)
                 phys[b, 1] += dpos * math.sin(th)
@@ -371,7 +436,7 @@ CONTACT_NAMES = ("body_static", "body_moving", "buffer", "virtual_body", "virtua
 """pymunk's answers per frame and slot, in the column order of ``contact`` arrays."""
 ANSWER_NO = 0
 ANSWER_YES = 1
-ANSWER_ASK = 2  # only pymunk can tell (the fused loop then steps the space)
+ANSWER_ASK = 2  # only pymunk can tell (the loop then steps the space)
 D_STATIC, D_MOVING, D_VIRTUAL_STATIC, D_VIRTUAL_MOVING = 0, 1, 2, 3  # columns of ``dist``
 
 
@@ -407,28 +472,27 @@ def signed_clearances(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_r
 
 
 @njit(cache=True)
-def measure(sel, xy, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings, use_index,
-            ix, h, dist, col):
-    """:func:`signed_clearances` of the slots with ``sel[b]`` at ``xy[b]`` into ``dist[b, col]``
-    and ``dist[b, col + 1]``; with ``use_index`` the static part through the visibility index
-    (a big world, docs/visindex.md#engine; the same distances; ``h`` its exact-arithmetic
-    scratch). ``use_index`` is ``None`` (or ``False``) for the sweeps: ``None`` compiles only
-    them (:class:`walker.geometry.visindex.EngineIndex`)."""
+def measure(sel, xy, e, dist, col):
+    """:func:`signed_clearances` of the slots with ``sel[b]`` at ``xy[b]`` in environment ``e``
+    into ``dist[b, col]`` and ``dist[b, col + 1]``; with ``e.use_index`` the static part through
+    the visibility index (a big world, docs/visindex.md#engine; the same distances). ``use_index``
+    None compiles only the sweeps (:class:`walker.geometry.visindex.EngineIndex`)."""
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
         px = xy[b, 0]
         py = xy[b, 1]
-        if use_index is not None and use_index:  # pruned at compile time when None
-            ds = index_clearance(px, py, ix, segs[b], n_static_segs)
-            if not index_free(px, py, ix, h):
+        if e.use_index is not None and e.use_index:  # pruned at compile time when None
+            ds = index_clearance(px, py, e.ix, e.segs[b], e.n_static_segs)
+            if not index_free(px, py, e.ix, e.h):
                 ds = -ds
             dist[b, col] = ds
-            dist[b, col + 1] = moving_clearance(px, py, segs[b], ring_xy[b], ring_off,
-                                                n_static_segs, n_static_rings, n_rings)
+            dist[b, col + 1] = moving_clearance(px, py, e.segs[b], e.ring_xy[b], e.ring_off,
+                                                e.n_static_segs, e.n_static_rings, e.n_rings)
         else:
             dist[b, col], dist[b, col + 1] = signed_clearances(
-                px, py, segs[b], ring_xy[b], ring_off, n_static_segs, n_static_rings, n_rings)
+                px, py, e.segs[b], e.ring_xy[b], e.ring_off, e.n_static_segs, e.n_static_rings,
+                e.n_rings)
 
 
 @njit(cache=True, inline="always")
@@ -441,25 +505,34 @@ def _answer(s, radius, margin):
 
 
 @njit(cache=True)
-def classify(sel, dist, radius_m, buffer_m, margin_m, code, need):
+def classify(sel, s, c, reference):
     """What pymunk would answer (docs/model.md#fused-loop), for the slots with ``sel[b]``, from the
-    signed distances ``dist``: a circle of radius R around the centre overlaps what lies at signed
-    distance s when s < R; :data:`ANSWER_YES` where s < R − ``margin_m``, :data:`ANSWER_NO` where
-    s > R + ``margin_m``, :data:`ANSWER_ASK` between (pymunk decides). ``need[0]`` / ``need[1]``
-    are set when some physical / virtual answer is :data:`ANSWER_ASK`."""
+    signed distances ``s.dist``: a circle of radius R around the centre overlaps what lies at
+    signed distance d when d < R; :data:`ANSWER_YES` where d < R − ``c.margin_m``,
+    :data:`ANSWER_NO` where d > R + ``c.margin_m``, :data:`ANSWER_ASK` between (pymunk decides).
+    With ``reference`` every answer is :data:`ANSWER_ASK` (pymunk answers every contact: the
+    reference the classification is tested against). ``s.need[0]`` / ``s.need[1]`` are set when
+    some physical / virtual answer is :data:`ANSWER_ASK`."""
+    dist, code, need = s.dist, s.code, s.need
     need[0] = False
     need[1] = False
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
+        if reference:
+            for i in range(N_CONTACTS):
+                code[b, i] = ANSWER_ASK
+            need[0] = True
+            need[1] = True
+            continue
         ps = dist[b, D_STATIC]
         pm = dist[b, D_MOVING]
         vs = min(dist[b, D_VIRTUAL_STATIC], dist[b, D_VIRTUAL_MOVING])
-        code[b, C_BODY_STATIC] = _answer(ps, radius_m, margin_m)
-        code[b, C_BODY_MOVING] = _answer(pm, radius_m, margin_m)
-        code[b, C_BUFFER] = _answer(min(ps, pm), buffer_m, margin_m)
-        code[b, C_VIRTUAL_BODY] = _answer(vs, radius_m, margin_m)
-        code[b, C_VIRTUAL_BUFFER] = _answer(vs, buffer_m, margin_m)
+        code[b, C_BODY_STATIC] = _answer(ps, c.radius_m, c.margin_m)
+        code[b, C_BODY_MOVING] = _answer(pm, c.radius_m, c.margin_m)
+        code[b, C_BUFFER] = _answer(min(ps, pm), c.trigger_m, c.margin_m)
+        code[b, C_VIRTUAL_BODY] = _answer(vs, c.radius_m, c.margin_m)
+        code[b, C_VIRTUAL_BUFFER] = _answer(vs, c.trigger_m, c.margin_m)
         for i in range(C_VIRTUAL_BODY):
             if code[b, i] == ANSWER_ASK:
                 need[0] = True
@@ -469,126 +542,140 @@ def classify(sel, dist, radius_m, buffer_m, margin_m, code, need):
 
 
 @njit(cache=True)
-def resolve(sel, code, pymunk, contact):
-    """The contacts of the slots with ``sel[b]``: the certain answers of ``code``, pymunk's
-    (``pymunk``, written by the caller after stepping the space) where it said ASK."""
+def resolve(sel, s):
+    """The contacts of the slots with ``sel[b]``: the certain answers of ``s.code``, pymunk's
+    (``s.pymunk``, written by the caller after stepping the space) where it said ASK."""
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
         for i in range(N_CONTACTS):
-            c = code[b, i]
-            contact[b, i] = pymunk[b, i] if c == ANSWER_ASK else c == ANSWER_YES
+            a = s.code[b, i]
+            s.contact[b, i] = s.pymunk[b, i] if a == ANSWER_ASK else a == ANSWER_YES
 
 
 @njit(cache=True)
-def nearest_solid(px, py, segs, seg_obj, n_segs, ring_xy, ring_off, n_static_segs, n_static_rings,
-                  n_rings):
-    """The nearest physical object to p, containment first: ``(object, segment, distance)``.
+def nearest_solid(px, py, segs, ring_xy, e):
+    """The nearest object of environment ``e`` to p (one slot's ``segs`` and ``ring_xy``),
+    containment first: ``(object, segment, distance)``.
 
     A moving polygon whose inside holds p is the nearest (distance 0, its nearest edge): a body
     inside a moving obstacle wider than itself is farther than its radius from every edge, yet in
     contact (docs/model.md#contact-truth). Otherwise :func:`walker.geometry.nearest_object`."""
-    e = n_static_segs
-    for k in range(n_static_rings, n_rings):
+    ring_off = e.ring_off
+    j = e.n_static_segs
+    for k in range(e.n_static_rings, e.n_rings):
         a = ring_off[k]
         n = ring_off[k + 1] - a
         if point_in_ring(px, py, ring_xy, a, a + n):
-            best_s = e
+            best_s = j
             best_d = np.inf
-            for i in range(e, e + n):
+            for i in range(j, j + n):
                 d = point_segment_distance(px, py, segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3])
                 if d < best_d:
                     best_d = d
                     best_s = i
-            return seg_obj[best_s], best_s, 0.0
-        e += n
-    return nearest_object(px, py, segs, seg_obj, n_segs)
+            return e.seg_obj[best_s], best_s, 0.0
+        j += n
+    return nearest_object(px, py, segs, e.seg_obj, e.n_segs)
 
 
 @njit(cache=True)
-def trigger_fires(x, y, heading, segs, seg_obj, obj_kind, n_segs, ring_xy, ring_off,
-                  n_static_segs, n_static_rings, n_rings, corner_normal):
-    """The reset trigger's rule once the buffer touches physical geometry (docs/model.md#facing):
-    the nearest object (:func:`nearest_solid`) moves (a moving obstacle or another user), or the
-    user heads into its nearest edge (heading·n < 0, n its facing normal)."""
-    obj, s, _ = nearest_solid(x, y, segs, seg_obj, n_segs, ring_xy, ring_off, n_static_segs,
-                              n_static_rings, n_rings)
+def trigger_fires(b, s, e, corner_normal):
+    """The reset trigger's rule once slot b's buffer touches physical geometry (environment ``e``,
+    docs/model.md#facing): the nearest object (:func:`nearest_solid`) moves (a moving obstacle or
+    another user), or the user heads into its nearest edge (heading·n < 0, n its facing normal)."""
+    x = s.phys[b, 0]
+    y = s.phys[b, 1]
+    segs = e.segs[b]
+    obj, i, _ = nearest_solid(x, y, segs, e.ring_xy[b], e)
     if obj < 0:
         return False
-    if obj_kind[obj] >= _MOVING:  # a moving obstacle or another user
+    if e.obj_kind[obj] >= _MOVING:  # a moving obstacle or another user
         return True
-    nx, ny = facing_normal(x, y, segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3], corner_normal)
+    nx, ny = facing_normal(x, y, segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3], corner_normal)
+    heading = s.phys[b, 2]
     return math.cos(heading) * nx + math.sin(heading) * ny < 0.0
 
 
 @njit(cache=True)
-def undo_frame(
-    live, flag, cursor, q_pos, from_path, entry, prev, phys, virt, old_phys, old_virt, contact,
-    dist, body, segs, ring_xy, ring_off, n_static_segs, n_solid_segs, n_solid_rings, frames,
-    undone, vdist, pdist, stall, bad_out,
-):
+def undo_frame(s, pm, c):
     """After the physics step, part one: undo or consume (docs/model.md#contact).
 
-    * Undo (poses restored, entry kept, a reset flagged; ``bad_out[b]``). ``body`` (the default
+    * Undo (poses restored, entry kept, a reset flagged; ``s.bad[b]``). ``c.body`` (the default
       rules): a step at whose end the body circle overlaps a wall or a static obstacle
       (``contact[b, C_BODY_STATIC]``, pymunk's answer) or whose centre path crosses one of their
       edges; moving obstacles never undo a step, since undoing it cannot move the user out of
       their way. Otherwise the authors' check: the centre path crosses an edge or the centre ends
       at an illegal position (inside a wall or any obstacle, moving ones included: the first
-      ``n_solid_segs`` edges and ``n_solid_rings`` rings). Other users' bodies, which come last,
+      ``c.solid_segs`` edges and ``c.solid_rings`` rings). Other users' bodies, which come last,
       never undo a step.
     * Otherwise the entry is consumed, the distances walked grow, and ``stall[b]`` (resets since
       the user last advanced along the path, a watchdog) restarts.
+    * With a tracking driver (``c.tracked``) nobody can be put back: a step that would be undone
+      counts in ``undone`` and flags a reset, and the tracked pose stands.
     """
-    for b in range(live.shape[0]):
-        bad_out[b] = False
-        if not live[b]:
+    phys, old_phys = s.phys, s.old_phys
+    for b in range(s.live.shape[0]):
+        s.bad[b] = False
+        if not s.live[b]:
             continue
         px = phys[b, 0]
         py = phys[b, 1]
         ox = old_phys[b, 0]
         oy = old_phys[b, 1]
         moved = px != ox or py != oy
-        if body:
-            bad = contact[b, C_BODY_STATIC]
+        segs = pm.segs[b]
+        if c.body:
+            bad = s.contact[b, C_BODY_STATIC]
             # the centre can have crossed an edge only if that edge is within the step's length
-            n_cross = n_static_segs if moved and math.hypot(px - ox, py - oy) >= dist[
+            n_cross = pm.n_static_segs if moved and math.hypot(px - ox, py - oy) >= s.dist[
                 b, D_STATIC] else 0
         else:
-            bad = not is_legal(px, py, ring_xy[b], ring_off, n_solid_rings)
-            n_cross = n_solid_segs if moved else 0
+            bad = not is_legal(px, py, pm.ring_xy[b], pm.ring_off, c.solid_rings)
+            n_cross = c.solid_segs if moved else 0
         if not bad:
             for i in range(n_cross):
-                if segments_intersect(ox, oy, px, py, segs[b, i, 0], segs[b, i, 1],
-                                      segs[b, i, 2], segs[b, i, 3]):
+                if segments_intersect(ox, oy, px, py, segs[i, 0], segs[i, 1], segs[i, 2],
+                                      segs[i, 3]):
                     bad = True
                     break
-        if bad:
+        tracked = c.tracked is not None and c.tracked  # pruned at compile time when None
+        if bad and not tracked:
             for i in range(3):
                 phys[b, i] = old_phys[b, i]
-                virt[b, i] = old_virt[b, i]
-            flag[b] = True
-            undone[b] += 1
-            bad_out[b] = True
-        else:
-            if from_path[b]:
-                cursor[b] += 1
-                stall[b] = 0
-                vdist[b] += math.hypot(entry[b, 0] - prev[b, 0], entry[b, 1] - prev[b, 1])
+                s.virt[b, i] = s.old_virt[b, i]
+            s.flag[b] = True
+            s.undone[b] += 1
+            s.bad[b] = True
+        elif tracked:
+            if bad:
+                s.flag[b] = True
+                s.undone[b] += 1
             else:
-                q_pos[b] += 1
-            pdist[b] += math.hypot(px - ox, py - oy)
-            prev[b, 0] = entry[b, 0]
-            prev[b, 1] = entry[b, 1]
-            prev[b, 2] = entry[b, 2]
-        frames[b] += 1
+                s.stall[b] = 0
+            s.vdist[b] += math.hypot(s.virt[b, 0] - s.old_virt[b, 0],
+                                     s.virt[b, 1] - s.old_virt[b, 1])
+            s.pdist[b] += math.hypot(px - ox, py - oy)
+        else:
+            if s.from_path[b]:
+                s.cursor[b] += 1
+                s.stall[b] = 0
+                s.vdist[b] += math.hypot(s.entry[b, 0] - s.prev[b, 0],
+                                         s.entry[b, 1] - s.prev[b, 1])
+            else:
+                s.q_pos[b] += 1
+            s.pdist[b] += math.hypot(px - ox, py - oy)
+            for i in range(3):
+                s.prev[b, i] = s.entry[b, i]
+        s.frames[b] += 1
 
 
 @njit(cache=True)
-def affected_groups(live, bad, users, affected):
-    """``affected[b]``: a slot of a trial (its ``users`` consecutive slots) in which some user's
-    step was undone this frame; their end-of-frame state differs from the stepped one, so their
-    contacts are asked again there. True if any slot is."""
+def affected_groups(s, users):
+    """``s.affected[b]``: a slot of a trial (its ``users`` consecutive slots) in which some
+    user's step was undone this frame; their end-of-frame state differs from the stepped one, so
+    their contacts are asked again there. True if any slot is."""
+    live, bad, affected = s.live, s.bad, s.affected
     anyone = False
     for g in range(0, live.shape[0], users):
         hit = False
@@ -601,12 +688,7 @@ def affected_groups(live, bad, users, affected):
 
 
 @njit(cache=True)
-def end_frame(
-    live, mode, flag, post_dyn, q_pos, q_len, cursor, n_entries, phys, contact, dist,
-    corner_normal, segs, seg_obj, obj_kind, ring_xy, ring_off, n_segs, n_static_segs,
-    n_static_rings, n_rings, colliding, collisions, collision_frames, vcontacts, clear_out,
-    reset_frames, start, done,
-):
+def end_frame(s, pm, c):
     """After the physics step, part two: contacts at the frame's end, the reset trigger
     (docs/model.md#contact-truth, docs/model.md#facing).
 
@@ -614,7 +696,7 @@ def end_frame(
       obstacles and other users included) at the end of the frame, pymunk's answer;
       ``collision_frames`` counts such frames and ``collisions`` the runs of them (contact
       events); ``vcontacts`` counts the frames whose body overlaps virtual geometry;
-      ``clear_out[b]`` is the centre's distance to physical geometry (0 inside it).
+      ``clear_now[b]`` is the centre's distance to physical geometry (0 inside it).
     * A reset flagged in an earlier frame starts now (``start[b]``): the user has taken one more
       step first, as in the authors' loop. A reset forced by an undo starts in the undo frame
       itself, from the restored pose: the authors' pose update sets the trigger flag and their
@@ -627,84 +709,87 @@ def end_frame(
       armed, :func:`trigger_fires` flags a reset for the next frame.
     * ``done[b]`` when the path and the reset queue are exhausted.
     """
-    for b in range(live.shape[0]):
-        start[b] = False
-        done[b] = False
-        if not live[b]:
+    contact = s.contact
+    for b in range(s.live.shape[0]):
+        s.start[b] = False
+        s.done[b] = False
+        if not s.live[b]:
             continue
-        clear_out[b] = max(0.0, min(dist[b, D_STATIC], dist[b, D_MOVING]))
+        s.clear_now[b] = max(0.0, min(s.dist[b, D_STATIC], s.dist[b, D_MOVING]))
         hit = contact[b, C_BODY_STATIC] or contact[b, C_BODY_MOVING]
         if hit:
-            collision_frames[b] += 1
-            if not colliding[b]:
-                collisions[b] += 1
-        colliding[b] = hit
+            s.collision_frames[b] += 1
+            if not s.colliding[b]:
+                s.collisions[b] += 1
+        s.colliding[b] = hit
         if contact[b, C_VIRTUAL_BODY]:
-            vcontacts[b] += 1
-        if flag[b] and mode[b] != MODE_RESET:
-            start[b] = True
-            flag[b] = False
-        elif contact[b, C_BUFFER] and trigger_armed(mode[b], post_dyn[b], flag[b]) and \
-                trigger_fires(phys[b, 0], phys[b, 1], phys[b, 2], segs[b], seg_obj, obj_kind,
-                              n_segs, ring_xy[b], ring_off, n_static_segs, n_static_rings,
-                              n_rings, corner_normal):
-            flag[b] = True
-        if mode[b] == MODE_RESET:
-            reset_frames[b] += 1
-        done[b] = (not start[b] and q_pos[b] >= q_len[b] and cursor[b] >= n_entries[b])
+            s.vcontacts[b] += 1
+        if s.flag[b] and s.mode[b] != MODE_RESET:
+            s.start[b] = True
+            s.flag[b] = False
+        elif contact[b, C_BUFFER] and trigger_armed(s.mode[b], s.post_dyn[b], s.flag[b]) and \
+                trigger_fires(b, s, pm, c.corner_normal):
+            s.flag[b] = True
+        if s.mode[b] == MODE_RESET:
+            s.reset_frames[b] += 1
+        s.done[b] = (not s.start[b] and s.q_pos[b] >= s.q_len[b]
+                     and s.cursor[b] >= s.n_entries[b])
 
 
 @njit(cache=True)
-def start_resets(
-    slots, directions, phys, virt, queue, q_pos, q_len, mode, reset_timer, reset_gain,
-    reset_turn, freeze, resets, reset_frames, n_turn_frames, turn_step, antiparallel_fix,
-    post_dyn, post_dyn_frames, dyn_nearest, pause_v, pause_v_extra, pause_p, pause_p_extra,
-    cool_p, stall, exact=False, prev=None, authors_turn_step=0.0,
-):
-    """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution).
+def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
+    """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution);
+    ``dyn_nearest[i]``: the nearest object at the reset's start moves.
 
-    The virtual world turns 360° at the turn speed (``n_turn_frames`` entries plus the final one
+    The virtual world turns 360° at the turn speed (``r.n_turn`` entries plus the final one
     that the controller redirects), in the same direction as the physical turn, which goes the long
     way round to the target (``c = −sign(a)·(2π − |a|)``) with gain ``|c|/2π``. With
-    ``antiparallel_fix`` a target exactly behind the user (signed angle 0 by the authors'
+    ``r.antiparallel_fix`` a target exactly behind the user (signed angle 0 by the authors'
     convention) is treated as |a| = π instead of leaving the user facing the wall
     (docs/differences.md#antiparallel). Moving obstacles pause (virtual: the frozen window;
     physical: longer, docs/model.md#moving-pause); a physical one that has just stood still for its
-    longest run walks on first (``cool_p``, see :func:`advance_moving`).
+    longest run walks on first (``cool``, see :func:`advance_moving`).
 
-    With ``exact`` (docs/model.md#exact-turn) the last queued entry is played in reset mode too
+    With ``r.exact`` (docs/model.md#exact-turn) the last queued entry is played in reset mode too
     (one more reset frame), so the controller redirects none of the turn and the physical turn
     ends exactly at the target.
 
-    With ``freeze`` (the freeze-turn, docs/model.md#freeze) the virtual world holds still instead:
-    the user turns physically the short way to the target at the turn speed (``reset_turn`` per
-    reset frame, in ``ceil(|a|/δ)`` frames), and every queued entry is the frozen virtual pose.
+    With ``r.freeze`` (the freeze-turn, docs/model.md#freeze) the virtual world holds still
+    instead: the user turns physically the short way to the target at the turn speed
+    (``reset_turn`` per reset frame, in ``ceil(|a|/δ)`` frames), and every queued entry is the
+    frozen virtual pose.
 
-    With ``prev`` (the last consumed entries) and ``authors_turn_step`` (float32 ``angle_per_dt``)
-    the turn is computed as the authors' ``resetter::reorient_to_target`` does, in float32
-    (``simulation.arithmetic: authors``, docs/model.md#arithmetic): the angle to
+    With ``r.authors`` the turn is computed as the authors' ``resetter::reorient_to_target`` does,
+    in float32 (``simulation.arithmetic: authors``, docs/model.md#arithmetic): the angle to
     ``normalize((p + d) − p)``, the complement and the gain in float32, and the queued headings
-    accumulated from ``fmod(θ_entry, 2π)`` with ``clamp_rotation`` in float32. The freeze-turn,
-    not the authors', stays in float64.
+    accumulated from ``fmod(θ_entry, 2π)`` (of the last consumed entry, ``prev``) with
+    ``clamp_rotation`` in float32, ``r.authors_turn_step`` (float32 ``angle_per_dt``) per frame.
+    The freeze-turn, not the authors', stays in float64.
+
+    ``turn_left[b]`` gets the physical turn's size and direction (±1): the turn a person with a
+    tracking driver is asked to make (docs/drivers.md).
     """
+    phys, virt, queue = s.phys, s.virt, s.queue
+    n_turn_frames, turn_step = r.n_turn, r.turn_step
     for i in range(slots.shape[0]):
         b = slots[i]
         dx = directions[i, 0]
         dy = directions[i, 1]
-        if freeze:
+        n = n_turn_frames
+        if r.freeze:
             hx = math.cos(phys[b, 2])
             hy = math.sin(phys[b, 2])
             a = signed_angle(hx, hy, dx, dy)
-            if antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
+            if r.antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
                 a = math.pi
             n = max(1, int(math.ceil(abs(a) / turn_step - 1e-12)))
-            reset_gain[b] = 0.0
-            reset_turn[b] = a / n
+            s.reset_gain[b] = 0.0
+            s.reset_turn[b] = a / n
+            turn = a
             for j in range(n + 1):
                 queue[b, j, 2] = virt[b, 2]
-        elif prev is not None:
-            n = n_turn_frames
-            reset_turn[b] = 0.0
+        elif r.authors is not None and r.authors:  # pruned at compile time when None
+            s.reset_turn[b] = 0.0
             px = np.float32(phys[b, 0])
             py = np.float32(phys[b, 1])
             tx = np.float32(px + np.float32(dx)) - px  # normalize(target - phys_pos), target = p + d
@@ -715,29 +800,30 @@ def start_resets(
                 ty = ty / ll
             hx, hy = rad_2_vec_f32(np.float32(phys[b, 2]))
             a32 = signed_angle_f32(hx, hy, tx, ty)
-            if antiparallel_fix and a32 == 0.0 and hx * tx + hy * ty < 0.0:
+            if r.antiparallel_fix and a32 == 0.0 and hx * tx + hy * ty < 0.0:
                 a32 = np.float32(math.pi)
             sa = 1.0 if a32 > 0.0 else (-1.0 if a32 < 0.0 else 0.0)
             c32 = (TWO_PI_F32 - abs(a32)) * np.float32(-sa)
-            reset_gain[b] = abs(c32) / TWO_PI_F32
+            s.reset_gain[b] = abs(c32) / TWO_PI_F32
+            turn = float(c32)
             sc = 1.0 if c32 > 0.0 else (-1.0 if c32 < 0.0 else 0.0)
-            step32 = np.float32(authors_turn_step) * np.float32(sc) * np.float32(-1.0)
-            h32 = fmod_f32(np.float32(prev[b, 2]), TWO_PI_F32)
+            step32 = np.float32(r.authors_turn_step) * np.float32(sc) * np.float32(-1.0)
+            h32 = fmod_f32(np.float32(s.prev[b, 2]), TWO_PI_F32)
             queue[b, n, 2] = h32
             for k in range(1, n + 1):
                 h32 = clamp_rotation_f32(h32 + step32, TWO_PI_F32)
                 queue[b, n - k, 2] = h32
         else:
-            n = n_turn_frames
-            reset_turn[b] = 0.0
+            s.reset_turn[b] = 0.0
             hx = math.cos(phys[b, 2])
             hy = math.sin(phys[b, 2])
             a = signed_angle(hx, hy, dx, dy)
-            if antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
+            if r.antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
                 a = math.pi
             sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
             c = -sa * (2.0 * math.pi - abs(a))
-            reset_gain[b] = abs(c) / (2.0 * math.pi)
+            s.reset_gain[b] = abs(c) / (2.0 * math.pi)
+            turn = c
             sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
             # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
             h = virt[b, 2]
@@ -749,20 +835,22 @@ def start_resets(
         for j in range(n + 1):
             queue[b, j, 0] = virt[b, 0]
             queue[b, j, 1] = virt[b, 1]
-        q_pos[b] = 0
-        q_len[b] = n + 1
-        mode[b] = MODE_RESET
-        reset_timer[b] = n + 1 if exact and not freeze else n
-        resets[b] += 1
-        stall[b] += 1
-        reset_frames[b] += 1  # the start frame already counts as resetting (docs/model.md#reset-execution)
+        s.turn_left[b, 0] = abs(turn)  # what a tracked person turns (_tracked_motion)
+        s.turn_left[b, 1] = 1.0 if turn >= 0.0 else -1.0
+        s.q_pos[b] = 0
+        s.q_len[b] = n + 1
+        s.mode[b] = MODE_RESET
+        s.reset_timer[b] = n + 1 if r.exact and not r.freeze else n
+        s.resets[b] += 1
+        s.stall[b] += 1
+        s.reset_frames[b] += 1  # the start frame already counts as resetting (docs/model.md#reset-execution)
         if dyn_nearest[i]:
-            post_dyn[b] = post_dyn_frames
-        for k in range(pause_v.shape[1]):
-            pause_v[b, k] = n + pause_v_extra
-        for k in range(pause_p.shape[1]):
-            if cool_p[b, k] == 0:
-                pause_p[b, k] = n + pause_p_extra
+            s.post_dyn[b] = r.post_dyn_frames
+        for k in range(vm.k):
+            vm.pause[b, k] = n + r.pause_v_extra
+        for k in range(pm.k):
+            if pm.cool[b, k] == 0:
+                pm.pause[b, k] = n + r.pause_p_extra
 
 
 # columns of the per-slot metric accumulator (record_metrics; walker.simulation.sim reads them)
@@ -775,39 +863,40 @@ METRIC_SLOTS = 17
 
 
 @njit(cache=True)
-def record_metrics(live, decide, accepted, delta, g_rot, g_trans, curv, phys, clear, cx, cy, dt,
-                   acc):
+def record_metrics(s, c):
     """Accumulate each live slot's per-trial metrics after the frame (docs/model.md#metrics).
 
-    On a redirected (normal-mode) frame whose step was accepted: the injected translation
-    ``|g_t − 1|·|Δp|`` and the gain's statistics on walking frames, the rotation from the rotation
-    gain ``|g_r − 1|·|dθ|`` on turning frames, the rotation from curvature ``|rate|·dt`` on
-    walking frames. Every frame: the distance to the nearest physical geometry and to the room's
-    centre (``cx``, ``cy``; its sum and its largest value). Resets are not redirection and are left out.
+    On a redirected (normal-mode) frame whose step was accepted (not undone): the injected
+    translation ``|g_t − 1|·|Δp|`` and the gain's statistics on walking frames, the rotation from
+    the rotation gain ``|g_r − 1|·|dθ|`` on turning frames, the rotation from curvature
+    ``|rate|·dt`` on walking frames. Every frame: the distance to the nearest physical geometry
+    and to the room's centre (``c.cx``, ``c.cy``; its sum and its largest value). Resets are not
+    redirection and are left out.
     """
-    for b in range(live.shape[0]):
-        if not live[b]:
+    acc, phys = s.acc, s.phys
+    for b in range(s.live.shape[0]):
+        if not s.live[b]:
             continue
-        acc[b, M_SUM_CLEAR] += clear[b]
-        centre = math.hypot(phys[b, 0] - cx, phys[b, 1] - cy)
+        acc[b, M_SUM_CLEAR] += s.clear_now[b]
+        centre = math.hypot(phys[b, 0] - c.cx, phys[b, 1] - c.cy)
         acc[b, M_SUM_CENTRE] += centre
         acc[b, M_MAX_CENTRE] = max(acc[b, M_MAX_CENTRE], centre)
-        if not decide[b] or not accepted[b]:
+        if not s.decide[b] or s.bad[b]:
             continue
-        dth = delta[b, 2]
-        dpos = math.hypot(delta[b, 0], delta[b, 1])
+        dth = s.delta[b, 2]
+        dpos = math.hypot(s.delta[b, 0], s.delta[b, 1])
         if dth != 0.0:
-            g = g_rot[b]
+            g = s.g_rot[b]
             acc[b, M_ROT_RAD] += abs(g - 1.0) * abs(dth)
             acc[b, M_N_TURN] += 1.0
             acc[b, M_SUM_GR] += g
             acc[b, M_MIN_GR] = min(acc[b, M_MIN_GR], g)
             acc[b, M_MAX_GR] = max(acc[b, M_MAX_GR], g)
         elif dpos != 0.0:
-            g = g_trans[b]
-            k = curv[b]
+            g = s.g_trans[b]
+            k = s.g_curv[b]
             acc[b, M_TRANS_M] += abs(g - 1.0) * dpos
-            acc[b, M_CURV_RAD] += abs(k) * dt
+            acc[b, M_CURV_RAD] += abs(k) * c.dt
             acc[b, M_N_WALK] += 1.0
             acc[b, M_SUM_GT] += g
             acc[b, M_MIN_GT] = min(acc[b, M_MIN_GT], g)
@@ -818,23 +907,23 @@ def record_metrics(live, decide, accepted, delta, g_rot, g_trans, curv, phys, cl
 
 
 @njit(cache=True)
-def hold_path_synced(back, cursor, sync, track_len, tracks, centres):
+def hold_path_synced(back, s, vm):
     """Put the path-synchronised (SYNC_PATH) obstacles of the slots with ``back[b]`` (an undone
-    step) where their tracks say after the consumed entries; True if there are any such obstacles
-    (their polygons then need :func:`place_moving` for those slots; docs/model.md#orca)."""
+    step) where their tracks say after the consumed entries, and their polygons with them
+    (docs/model.md#orca)."""
     any_synced = False
-    for k in range(sync.shape[0]):
-        if sync[k] == SYNC_PATH:
+    for k in range(vm.k):
+        if vm.sync[k] == SYNC_PATH:
             any_synced = True
     if not any_synced:
-        return False
+        return
     for b in range(back.shape[0]):
         if not back[b]:
             continue
-        for k in range(sync.shape[0]):
-            if sync[k] != SYNC_PATH:
+        for k in range(vm.k):
+            if vm.sync[k] != SYNC_PATH:
                 continue
-            c = min(cursor[b], track_len[b, k] - 1)
-            centres[b, k, 0] = tracks[b, k, c, 0]
-            centres[b, k, 1] = tracks[b, k, c, 1]
-    return True
+            j = min(s.cursor[b], vm.track_len[b, k] - 1)
+            vm.centres[b, k, 0] = vm.tracks[b, k, j, 0]
+            vm.centres[b, k, 1] = vm.tracks[b, k, j, 1]
+    place_moving(back, vm)

@@ -19,7 +19,7 @@ import hashlib
 import math
 import time
 from collections import OrderedDict
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING
@@ -40,14 +40,18 @@ from walker.defaults import (
 from walker.errors import ConfigError
 from walker.geometry.float32 import turn_step_f32
 from walker.geometry.visindex import engine_index
-from walker.observation import EnvView, Observation, readonly_view
+from walker.observation import EnvView, Gains, Observation, readonly_view
 from walker.paths import TrialPath, generate_group, generate_trial, path_rng
+from walker.protocol import ControllerProtocol, ResetPolicyProtocol, check_protocol
 from walker.resets.base import ResetPolicy
-from walker.resets.escape import escape_directions, escape_lookahead_m, escape_margin_rad
+from walker.resets.escape import EscapeRule, escape_directions, escape_lookahead_m, escape_margin_rad
 from walker.simulation import frame as K
-from walker.simulation import fused as F
+from walker.simulation import loop as L
 from walker.simulation.compiling import compile_seconds
+from walker.simulation.drivers import Driver, SimulatedWalker
 from walker.simulation.physics import BatchSpace, Contacts, Role
+from walker.simulation.results import METRIC_FIELDS, RESULT_FIELDS, TrialResult
+from walker.simulation.state import EnvArrays, FrameConstants, ResetConstants, SlotArrays
 from walker.types import ContactEvent, Pose, ResetEvent, SimulationRules
 from walker.world import Environment, ObjectKind, World
 
@@ -59,96 +63,8 @@ __all__ = ["TrialResult", "SimOptions", "BatchSimulation", "RESULT_FIELDS", "MET
 PARKING_DISTANCE_M = 1000.0
 """A user who has finished their path leaves the room: their body waits this far beyond the
 physical room's bounding box until the trial ends (docs/model.md#users)."""
-_FUSED_MAX_FRAMES = 100_000
-"""Frames per call into the fused loop at most (an event or a contact usually comes first)."""
 _SHAPE_NAMES = {Role.HULL: "body", Role.BUFFER: "buffer", Role.CENTRE: "centre"}
 _CAUSE = {ObjectKind.WALL: 0, ObjectKind.OBSTACLE: 0, ObjectKind.MOVING: 1, ObjectKind.USER: 2}
-
-METRIC_FIELDS = (
-    "virtual_m_between_resets", "time_s_between_resets", "reset_time_s",
-    "injected_translation_m", "injected_rotation_deg", "injected_curvature_deg",
-    "translation_gain_min", "translation_gain_max", "translation_gain_mean",
-    "rotation_gain_min", "rotation_gain_max", "rotation_gain_mean",
-    "curvature_min_deg_per_s", "curvature_max_deg_per_s", "curvature_mean_abs_deg_per_s",
-    "mean_distance_to_wall_m", "mean_distance_to_center_m", "max_distance_to_center_m",
-)
-"""OpenRDW's per-trial summary metrics (docs/model.md#metrics), in ``trials.csv`` order."""
-
-RESULT_FIELDS = (
-    "world", "controller", "reset_policy", "users", "path", "user", "seed", "resets",
-    "resets_static", "resets_moving", "resets_user", "virtual_distance_m", "physical_distance_m",
-    "frames", "reset_frames", "undone_frames", "virtual_contact_frames", "collisions",
-    "collision_frames", "escaped_resets", "guarded_resets", "pause_releases", *METRIC_FIELDS,
-    "sim_time_s", "wall_time_s", "status",
-)
-"""Columns of ``trials.csv``, in order."""
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class TrialResult:
-    """The outcome of one trial (one virtual path walked with one controller)."""
-
-    world: str
-    controller: str
-    reset_policy: str
-    path: int
-    seed: int
-    resets: int
-    virtual_distance_m: float
-    users: int = 1
-    """Users who shared the physical room in this trial."""
-    user: int = 0
-    """Which of them walked this row's path (0 .. users-1)."""
-    resets_static: int = 0
-    """Resets whose nearest physical object at the reset's start was a wall or static obstacle."""
-    resets_moving: int = 0
-    """... a moving obstacle (e.g. a person walking through the room)."""
-    resets_user: int = 0
-    """... another user's body."""
-    metrics: Mapping[str, float] = dataclasses.field(default_factory=dict)
-    """The columns of :data:`METRIC_FIELDS` (NaN where a gain was never applied)."""
-    physical_distance_m: float
-    frames: int
-    reset_frames: int
-    undone_frames: int
-    virtual_contact_frames: int
-    collisions: int
-    """Physical contact events: runs of consecutive frames at whose end the body circle overlaps a
-    wall, a static obstacle or a moving obstacle (docs/model.md#contact)."""
-    collision_frames: int
-    """Frames at whose end the body overlaps physical geometry."""
-    escaped_resets: int
-    """Resets whose direction the reset escape replaced (docs/model.md#escape)."""
-    guarded_resets: int = 0
-    """Resets whose direction a rescue rule of the reset policy decided (MR2C's stall guard;
-    :meth:`walker.resets.ResetPolicy.guarded`, docs/model.md#rescues)."""
-    pause_releases: int = 0
-    """Times a moving obstacle's pause was cut short by ``moving_pause: bounded``
-    (docs/model.md#moving-pause)."""
-    sim_time_s: float
-    wall_time_s: float
-    status: str = "ok"
-    """``"ok"``, or why the trial did not finish (e.g. ``"stuck: ..."``); failed trials are
-    kept, never silently dropped."""
-    trace: np.ndarray | None = None
-    """(frames, len(TRACE_COLUMNS)) per-frame rows when tracing (see ``walker.simulation.frame``)."""
-    moving_trace: dict[str, np.ndarray] | None = None
-    """With tracing: ``{"physical"|"virtual": (frames, K, 2)}`` moving-obstacle centres."""
-    reset_events: tuple[ResetEvent, ...] | None = None
-    """With tracing: every reset, in order (where, against what, which way)."""
-    contact_events: tuple[ContactEvent, ...] | None = None
-    """With tracing: every contact pymunk reported at a frame's end (which of the user's shapes
-    touched which object, in which space), in frame order."""
-
-    def __getattr__(self, name: str):
-        if name in METRIC_FIELDS:  # trial.injected_translation_m and the like
-            return self.metrics.get(name, float("nan"))
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-
-    def row(self) -> dict[str, object]:
-        """The ``trials.csv`` row."""
-        return {f: getattr(self, f) for f in RESULT_FIELDS}
-
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SimOptions:
@@ -168,7 +84,7 @@ class SimOptions:
     users: int | None = None
     """Users per trial, overriding the world file's ``user.count`` (``None``: the world's)."""
     fused: bool = True
-    """Run frames in the fused compiled loop (:mod:`walker.simulation.fused`) when the controller
+    """Run many frames per call into the loop (:mod:`walker.simulation.loop`) when the controller
     offers a compiled decision and nothing is traced; ``False`` runs :meth:`BatchSimulation.step`
     frame by frame. The results are the same either way."""
     rng: str | None = None
@@ -220,7 +136,7 @@ def _defined_in(cls: type, name: str) -> type | None:
 class _Moving:
     """Moving-obstacle state of one environment for all slots."""
 
-    def __init__(self, env: Environment, n_slots: int) -> None:
+    def __init__(self, env: Environment, n_slots: int, *, virtual: bool) -> None:
         self.env = env
         self.k = k = len(env.moving_obstacles)
         self.sync = np.full(k, K.SYNC_FRAME, dtype=np.int64)
@@ -240,6 +156,20 @@ class _Moving:
         self.old_centres = np.zeros((n_slots, k, 2))
         self.released = np.zeros(n_slots, dtype=np.int64)
         self.segs, self.ring_xy = env.slot_arrays(n_slots)
+        index = engine_index(env, use=None if virtual else False)
+        self.arrays = EnvArrays(
+            k=k, sync=self.sync, loop=self.loop, tracks=self.tracks, track_len=self.track_len,
+            idx=self.idx, pause=self.pause, still=self.still, cool=self.cool,
+            centres=self.centres, old_centres=self.old_centres, released=self.released,
+            radii=np.ascontiguousarray(env.moving_radii, dtype=np.float64),
+            sides=np.ascontiguousarray(env.moving_sides, dtype=np.int64), segs=self.segs,
+            ring_xy=self.ring_xy, ring_off=env.ring_off, seg_obj=env.seg_obj,
+            obj_kind=env.obj_kind, n_segs=int(env.n_segs), n_rings=int(env.n_rings),
+            n_static_segs=int(env.n_static_segs), n_static_rings=int(env.n_static_rings),
+            ring_static=int(env.ring_off[env.n_static_rings]), use_index=index.use,
+            ix=index.arrays, h=np.zeros(16))
+        """The environment as the loop's kernels take it (:class:`walker.simulation.state.EnvArrays`):
+        the same arrays; ``use_index`` only for the virtual world (the physical one is small)."""
 
     def load(self, b: int, trial: TrialPath) -> None:
         tracks = []
@@ -256,6 +186,7 @@ class _Moving:
             grown = np.zeros((self.tracks.shape[0], self.k, need, 2))
             grown[:, :, : self.tracks.shape[2]] = self.tracks
             self.tracks = grown
+            self.arrays = self.arrays._replace(tracks=grown)
         for j, t in enumerate(tracks):
             self.tracks[b, j, : len(t)] = t
             self.track_len[b, j] = len(t)
@@ -285,6 +216,10 @@ class BatchSimulation:
     n_slots : int
         Trials in lockstep (1 for a single trial); a trial of N users takes N slots.
     options : SimOptions
+    driver : Driver
+        Where the user's motion and the gains come from (:mod:`walker.simulation.drivers`):
+        the simulated walker by default; others walk trials frame by frame in a
+        :class:`~walker.simulation.drivers.Session`.
     """
 
     def __init__(
@@ -296,10 +231,17 @@ class BatchSimulation:
         seed: int,
         n_slots: int = 16,
         options: SimOptions | None = None,
+        driver: Driver | None = None,
     ) -> None:
         if n_slots < 1:
             raise ValueError(f"n_slots must be >= 1, got {n_slots}")
         self.options = options or SimOptions()
+        self.driver = driver if driver is not None else SimulatedWalker()
+        if not isinstance(self.driver, Driver):
+            raise ConfigError(f"{self.driver!r} is not a walker driver (it needs the attributes "
+                              "name, tracked and gains: walker.simulation.drivers.Driver)")
+        check_protocol(controller, ControllerProtocol, "controller")
+        check_protocol(policy, ResetPolicyProtocol, "reset policy")
         users = self.options.users or world.user.count
         world = self.options.world_for(world)
         rules = world.rules
@@ -328,7 +270,7 @@ class BatchSimulation:
         # simulation.arithmetic: authors: the reset turn in the authors' float32 (frame.start_resets)
         self._authors_turn_step = float(turn_step_f32(user.turn_speed_rad_per_s, user.timestep_s))
         # ... and the pose update's cos of the authors' build of this controller
-        self._authors_double_cos = getattr(controller, "authors_pose_cos", "double") == "double"
+        self._authors_double_cos = controller.authors_pose_cos == "double"
         # the kernels' authors switch: True, or None (not False) for float64, so that numba
         # compiles no float32 branch (frame.prepare_frame)
         self._authors = True if self.rules.authors_arithmetic else None
@@ -340,8 +282,8 @@ class BatchSimulation:
                                      buffer_radius_m=user.trigger_distance_m)
         self.virt_space = BatchSpace(world.virtual, B, hull_radius_m=user.radius_m,
                                      buffer_radius_m=user.trigger_distance_m)
-        self.pm = _Moving(world.physical, B)
-        self.vm = _Moving(world.virtual, B)
+        self.pm = _Moving(world.physical, B, virtual=False)
+        self.vm = _Moving(world.virtual, B, virtual=True)
         # slot b = trial g's user u, b = g·users + u; its bodies j = 0..users-2 are the others
         slot = np.arange(B)
         group, member = slot // users, slot % users
@@ -367,6 +309,7 @@ class BatchSimulation:
         self.phys, self.virt = z((B, 3)), z((B, 3))
         self.old_phys, self.old_virt = z((B, 3)), z((B, 3))
         self.prev, self.entry, self.delta = z((B, 3)), z((B, 3)), z((B, 3))
+        self.tracked, self.turn_left = z((B, 3)), z((B, 2))
         self.entries = z((B, 1, 3))
         self.n_entries = z(B, dtype=np.int64)
         self.cursor = z(B, dtype=np.int64)
@@ -435,88 +378,105 @@ class BatchSimulation:
             others_pose=readonly_view(self.others_pose),
             others_present=readonly_view(self.others_present),
         )
-        self._no_index, self._no_h = engine_index(world.physical, use=False).arrays, np.zeros(16)
-        self._fused = self._fused_setup() if self.options.fused and not self.options.trace else None
+        self._fused = self._compiled_state() if self.options.fused and not self.options.trace \
+            else None
+        """The controller's compiled state for the loop (None: its gains come from Python)."""
+        # the compiled decision writes the controller's gain buffers: the loop reads those
+        gains = controller.gains if self._fused is not None else Gains.identity(B)
+        self.g_rot, self.g_trans = gains.rotation, gains.translation
+        self.g_curv = gains.curvature_rad_per_s
+        self.need, self.phase = z(2, dtype=np.bool_), z(1, dtype=np.int64)
+        self.s = SlotArrays(**{f: getattr(self, f) for f in SlotArrays._fields})
+        """The batch state as the loop's kernels take it (the same arrays as the attributes)."""
+        self.c = FrameConstants(
+            dt=float(self.dt), authors=self._authors,
+            authors_double_cos=bool(self._authors_double_cos),
+            tracked=True if self.driver.tracked else None,
+            max_still=int(self._max_still), walk_after=int(self._walk_after),
+            body=bool(rules.body), corner_normal=bool(rules.corner_normal),
+            radius_m=float(user.radius_m), trigger_m=float(user.trigger_distance_m),
+            margin_m=float(CONTACT_MARGIN_M), cx=float(self._center[0]),
+            cy=float(self._center[1]), park_x=float(self.park[0]), park_y=float(self.park[1]),
+            first_body=int(self.first_body), users=int(self.users),
+            solid_segs=int(self._solid_segs), solid_rings=int(self._solid_rings))
+        self.r = ResetConstants(
+            n_turn=int(self.n_turn), turn_step=float(user.turn_step_rad),
+            antiparallel_fix=bool(self.options.antiparallel_fix), freeze=bool(self._freeze),
+            exact=bool(self._exact), post_dyn_frames=int(POST_DYNAMIC_RESET_FRAMES),
+            pause_v_extra=int(VIRTUAL_PAUSE_EXTRA_FRAMES),
+            pause_p_extra=int(PHYSICAL_PAUSE_EXTRA_FRAMES), authors=self._authors,
+            authors_turn_step=self._authors_turn_step)
 
-    def _fused_setup(self) -> tuple | None:
-        """The arguments of :func:`walker.simulation.fused.run_frames` that never change, or
-        ``None`` if the controller has no compiled decision."""
+    def _compiled_state(self):
+        """The controller's state for :func:`walker.observation.compiled_decide`, or ``None`` if
+        it has no compiled decision (its :meth:`decide` is then called every frame)."""
         cls = type(self.controller)
         if _defined_in(cls, "decide") is not _defined_in(cls, "compiled_state"):
             return None  # a subclass decides anew: its compiled state would be its parent's
-        cstate = self.controller.compiled_state(self.obs)
-        if cstate is None:
-            return None
-        B, g = self.n_slots, self.controller.gains
-        z = np.zeros
-        slots = F.SlotArrays(**{f: getattr(self, f) for f in F.SlotArrays._fields if hasattr(self, f)},
-                             g_rot=g.rotation, g_trans=g.translation, g_curv=g.curvature_rad_per_s,
-                             accepted=z(B, dtype=np.bool_), need=z(2, dtype=np.bool_),
-                             phase=z(1, dtype=np.int64))
-
-        def moving(m: _Moving) -> F.MovingArrays:
-            env = m.env
-            return F.MovingArrays(
-                k=m.k, sync=m.sync, loop=m.loop, track_len=m.track_len, idx=m.idx, pause=m.pause,
-                still=m.still, cool=m.cool, centres=m.centres, old_centres=m.old_centres,
-                released=m.released,
-                radii=np.ascontiguousarray(env.moving_radii, dtype=np.float64),
-                sides=np.ascontiguousarray(env.moving_sides, dtype=np.int64), segs=m.segs,
-                ring_xy=m.ring_xy, n_static_segs=int(env.n_static_segs),
-                ring_static=int(env.ring_off[env.n_static_rings]))
-
-        env, user, rules = self.world.physical, self.world.user, self.rules
-        venv = self.world.virtual
-        v_index = engine_index(venv)
-        consts = F.FrameConstants(
-            dt=float(self.dt), authors=self._authors,
-            authors_double_cos=bool(self._authors_double_cos), max_still=int(self._max_still),
-            walk_after=int(self._walk_after),
-            body=bool(rules.body), corner_normal=bool(rules.corner_normal),
-            radius_m=float(user.radius_m), trigger_m=float(user.trigger_distance_m),
-            cx=float(self._center[0]), cy=float(self._center[1]), park_x=float(self.park[0]),
-            park_y=float(self.park[1]), first_body=int(self.first_body), users=int(self.users),
-            seg_obj=env.seg_obj, obj_kind=env.obj_kind, ring_off=env.ring_off,
-            n_segs=int(env.n_segs), n_rings=int(env.n_rings),
-            n_static_segs=int(env.n_static_segs), n_static_rings=int(env.n_static_rings),
-            solid_segs=int(self._solid_segs), solid_rings=int(self._solid_rings),
-            margin_m=float(CONTACT_MARGIN_M), v_ring_off=venv.ring_off,
-            v_n_static_segs=int(venv.n_static_segs), v_n_static_rings=int(venv.n_static_rings),
-            v_n_rings=int(venv.n_rings), v_h=np.zeros(16), v_index=v_index.use,
-            v_ix=v_index.arrays)
-        return cstate, slots, moving(self.pm), moving(self.vm), consts
+        return self.controller.compiled_state(self.obs)
 
     def fused_arguments(self) -> tuple | None:
-        """The arguments :meth:`advance` gives the fused loop's first call
-        (:func:`walker.simulation.fused.run_frames`), ``None`` where this simulation runs frame
-        by frame (for :func:`walker.simulation.compiling.warm_up`)."""
+        """The arguments :meth:`advance` gives the frame loop's first call
+        (:func:`walker.simulation.loop.run_frames`), ``None`` where this simulation's controller
+        decides in Python (for :func:`walker.simulation.compiling.warm_up`)."""
         if self._fused is None:
             return None
-        cstate, slots, pm, vm, consts = self._fused
-        return (cstate, slots, self.entries, pm, self.pm.tracks, vm, self.vm.tracks, consts, 0,
-                _FUSED_MAX_FRAMES)
+        return (self._fused, self.s, self.pm.arrays, self.vm.arrays, self.c, L.PHASE_BEGIN,
+                L.MAX_FRAMES, False)
 
     def advance(self) -> int:
         """Advance every live slot by one frame or more, stopping after the first frame in which
-        a reset starts or a trial ends; the number of frames. Each frame is :meth:`step`'s: in
-        the fused loop when it applies (:attr:`SimOptions.fused`), else by :meth:`step`."""
-        if self._fused is None:
+        a reset starts or a trial ends; the number of frames. Many frames per call into the
+        loop (:attr:`SimOptions.fused`, nothing traced), else one :meth:`step`."""
+        if self.options.trace or not self.options.fused:
             self.step()
             return 1
-        cstate, slots, pm, vm, consts = self._fused
-        resume = 0
+        return self._run(self._fused, L.MAX_FRAMES, reference=False)
+
+    def step(self) -> None:
+        """Advance every live slot by one frame: the controller's :meth:`decide` in Python, and
+        pymunk asked for every contact (the reference the faster :meth:`advance` equals)."""
+        self._run(None, 1, reference=True)
+        if self.options.trace:
+            self._record()
+
+    def _run(self, cstate, max_frames: int, *, reference: bool, resume: int = L.PHASE_BEGIN,
+             pause_for_gains: bool = False) -> int | None:
+        """Frames through :func:`walker.simulation.loop.run_frames` from ``resume``, answering its
+        pauses: the gains from Python (:meth:`frame_gains`), pymunk's contacts; then the resets
+        that start. The frames run, or ``None`` with ``pause_for_gains`` when the loop waits for
+        gains (resume with :data:`~walker.simulation.loop.PHASE_MOVE` once :meth:`take_gains`
+        has them)."""
+        s, pm, vm, c = self.s, self.pm.arrays, self.vm.arrays, self.c
         total = 0
         while True:
-            code, n = F.run_frames(cstate, slots, self.entries, pm, self.pm.tracks, vm,
-                                   self.vm.tracks, consts, resume, _FUSED_MAX_FRAMES)
+            code, n = L.run_frames(cstate, s, pm, vm, c, resume, max_frames, reference)
             total += n
-            if code != F.NEED_PHYSICS:
+            if code == L.NEED_GAINS:
+                if pause_for_gains:
+                    return None
+                self.take_gains(self.frame_gains())
+                resume = L.PHASE_MOVE
+            elif code == L.NEED_PHYSICS:
+                resume = int(self.phase[0])
+                self._ask_pymunk(resume == L.PHASE_STEPPED, physical=bool(self.need[0]),
+                                 virtual=bool(self.need[1]))
+            else:
                 break
-            resume = int(slots.phase[0])
-            self._ask_pymunk(resume == 1, physical=bool(slots.need[0]),
-                             virtual=bool(slots.need[1]))
         self._after_frame()
         return total
+
+    def take_gains(self, gains: Gains) -> None:
+        """This frame's gains into the loop's gain arrays (read for the slots in normal mode)."""
+        np.copyto(self.g_rot, gains.rotation)
+        np.copyto(self.g_trans, gains.translation)
+        np.copyto(self.g_curv, gains.curvature_rad_per_s)
+
+    def frame_gains(self):
+        """This frame's gains when they come from Python: the driver's
+        (:mod:`walker.simulation.drivers`; the simulated walker's are the controller's
+        :meth:`decide`)."""
+        return self.driver.gains(self)
 
     def _ask_pymunk(self, stepped: bool, *, physical: bool = True, virtual: bool = True) -> None:
         """pymunk's contacts of every slot into :attr:`pymunk` (docs/model.md#contact-truth):
@@ -550,6 +510,7 @@ class BatchSimulation:
             grown = np.zeros((self.n_slots, max(n, int(self.entries.shape[1] * 1.25)), 3))
             grown[:, : self.entries.shape[1]] = self.entries
             self.entries = grown
+            self.s = self.s._replace(entries=grown)
         self.entries[b, :n] = trial.entries
         self.n_entries[b] = n
         self.path_index[b] = trial.path_index
@@ -581,15 +542,13 @@ class BatchSimulation:
         for m in (self.pm, self.vm):
             if m.k:
                 m.load(b, trial)
-                K.place_moving(self._one(b), m.centres, m.env.moving_radii, m.env.moving_sides,
-                               m.segs, m.ring_xy, m.env.n_static_segs,
-                               int(m.env.ring_off[m.env.n_static_rings]))
+                K.place_moving(self._one(b), m.arrays)
         self._traces[b] = []
         self._mtraces[b] = {"physical": [], "virtual": []}
         self._reset_log[b] = []
         self._contact_log[b] = []
         self.controller.start_trial(b)
-        if self._carry is not None and getattr(self.controller, "carries_memory", False):
+        if self._carry is not None and self.controller.carries_memory:
             self.controller.restore_memory(b, self._carry)
         self.policy.start_trial(b)
         self.live[b] = True
@@ -666,7 +625,7 @@ class BatchSimulation:
         results of the serial run.
         """
         indices = [int(i) for i in path_indices]
-        if getattr(self.controller, "carries_memory", False):
+        if self.controller.carries_memory:
             return iter(_chain_results(self, indices))
         return self.run_trials(self.generate(i) for i in indices)
 
@@ -691,7 +650,10 @@ class BatchSimulation:
         With a controller that ``carries_memory`` the trials are walked one after the other in
         the order given (one user, one slot only), each starting from the previous one's memory.
         """
-        carries = getattr(self.controller, "carries_memory", False)
+        if not isinstance(self.driver, SimulatedWalker):
+            raise ValueError(f"the {self.driver.name} driver walks trials frame by frame from "
+                             "outside: use walker.simulation.drivers.Session")
+        carries = self.controller.carries_memory
         if carries and (self.n_slots != 1 or self.users != 1):
             raise ValueError(f"controller {self.controller.name!r} carries its memory from one "
                              "trial to the next: run its trials one user in one slot (run() "
@@ -748,78 +710,7 @@ class BatchSimulation:
 
     def _place_users(self, mask: np.ndarray, *, set_old: bool) -> None:
         """Each slot's other-user bodies (and their polygons) where those users are now."""
-        pm = self.pm
-        K.place_users(mask, self.phys, self.others, self.live, self.park[0], self.park[1],
-                      pm.centres, pm.old_centres, self.first_body, set_old)
-        K.place_moving(mask, pm.centres, pm.env.moving_radii, pm.env.moving_sides, pm.segs,
-                       pm.ring_xy, pm.env.n_static_segs, int(pm.env.ring_off[pm.env.n_static_rings]))
-        self.others_pose[:] = self.phys[self.others]
-        self.others_present[:] = self.live[self.others]
-
-    # --- one frame ------------------------------------------------------------------------------
-    def step(self) -> None:
-        """Advance every live slot by one frame (walker.simulation.frame documents the stages)."""
-        pm, vm = self.pm, self.vm
-        self.first[:] = self.frames == 0
-        K.prepare_frame(self.live, self.mode, self.reset_timer, self.post_dyn, self.cursor,
-                        self.n_entries, self.entries, self.q_pos, self.q_len, self.queue,
-                        self.prev, self.entry, self.delta, self.decide, self.from_path,
-                        self._authors)
-        for m in (pm, vm):
-            if m.k:
-                K.advance_moving(self.live, self.from_path, self.cursor, m.tracks, m.track_len,
-                                 m.sync, m.loop, m.idx, m.pause, m.still, m.cool,
-                                 self._max_still, self._walk_after, m.centres, m.old_centres,
-                                 m.released)
-                K.place_moving(self.live, m.centres, m.env.moving_radii, m.env.moving_sides,
-                               m.segs, m.ring_xy, m.env.n_static_segs,
-                               int(m.env.ring_off[m.env.n_static_rings]))
-        gains = self.controller.decide(self.obs)
-        K.apply_motion(self.live, self.decide, self.delta, self.entry, gains.rotation,
-                       gains.translation, gains.curvature_rad_per_s, self.reset_gain,
-                       self.reset_turn, self.phys, self.virt, self.old_phys, self.old_virt,
-                       self.dt, self._authors, self._authors_double_cos)
-        if self.users > 1:  # the others' bodies move with them (lockstep: one frame for all)
-            self._place_users(self.live, set_old=True)
-        # every contact from pymunk, at the step (docs/model.md#contact-truth)
-        self._ask_pymunk(True)
-        self.contact[:] = self.pymunk
-        env = self.world.physical
-        self._measure_physical(self.live)
-        K.undo_frame(self.live, self.flag, self.cursor, self.q_pos, self.from_path, self.entry,
-                     self.prev, self.phys, self.virt, self.old_phys, self.old_virt, self.contact,
-                     self.dist, self.rules.body, pm.segs, pm.ring_xy, env.ring_off,
-                     env.n_static_segs, self._solid_segs, self._solid_rings, self.frames,
-                     self.undone, self.vdist, self.pdist, self.stall, self.bad)
-        if self.users > 1:  # an undone step puts a user back: so does their body for the others
-            self._place_users(self.live, set_old=False)
-        if K.affected_groups(self.live, self.bad, self.users, self.affected):
-            if vm.k:
-                self._hold_path_synced(np.flatnonzero(self.bad))
-            # ... and the trials with an undone step are asked again where they end the frame
-            self._ask_pymunk(False)
-            self.contact[self.affected] = self.pymunk[self.affected]
-            self._measure_physical(self.affected)
-        K.end_frame(self.live, self.mode, self.flag, self.post_dyn, self.q_pos, self.q_len,
-                    self.cursor, self.n_entries, self.phys, self.contact, self.dist,
-                    self.rules.corner_normal, pm.segs, env.seg_obj, env.obj_kind, pm.ring_xy,
-                    env.ring_off, env.n_segs, env.n_static_segs, env.n_static_rings, env.n_rings,
-                    self.colliding, self.collisions, self.collision_frames, self.vcontacts,
-                    self.clear_now, self.reset_frames, self.start, self.done)
-        K.record_metrics(self.live, self.decide, ~self.bad, self.delta, gains.rotation,
-                         gains.translation, gains.curvature_rad_per_s, self.phys, self.clear_now,
-                         self._center[0], self._center[1], self.dt, self.acc)
-        self._after_frame()
-        if self.options.trace:
-            self._record(gains)
-
-    def _measure_physical(self, sel: np.ndarray) -> None:
-        """The centre's signed distances to physical geometry (K.signed_clearances) of ``sel``:
-        the metrics' clearance and the undo's crossing test (distances, not contacts)."""
-        env = self.world.physical
-        K.measure(sel, self.phys, self.pm.segs, self.pm.ring_xy, env.ring_off, env.n_static_segs,
-                  env.n_static_rings, env.n_rings, None, self._no_index, self._no_h, self.dist,
-                  K.D_STATIC)
+        K.place_users(mask, self.s, self.pm.arrays, self.c, set_old)
 
     def _after_frame(self) -> None:
         """The end of a frame: resets that start now, the watchdog."""
@@ -831,19 +722,6 @@ class BatchSimulation:
                 self.status[b] = (f"stuck: {self.stall[b]} resets in a row without progress at "
                                   f"physical ({x:.3f}, {y:.3f}), path entry {self.cursor[b]}")
                 self.done[b] = True
-
-    def _hold_path_synced(self, slots: np.ndarray) -> None:
-        """An undone step consumed no entry: put the path-synchronised virtual obstacles back where
-        their tracks say after the consumed entries, so the virtual scene stays an ORCA state
-        (docs/model.md#orca); frame-synchronised ones have moved anyway, like the authors'
-        (docs/differences.md#moving-quirks)."""
-        vm = self.vm
-        mask = np.zeros(self.n_slots, dtype=np.bool_)
-        mask[slots] = True
-        if K.hold_path_synced(mask, self.cursor, vm.sync, vm.track_len, vm.tracks, vm.centres):
-            K.place_moving(mask, vm.centres, vm.env.moving_radii, vm.env.moving_sides, vm.segs,
-                           vm.ring_xy, vm.env.n_static_segs,
-                           int(vm.env.ring_off[vm.env.n_static_rings]))
 
     def _start_resets(self, slots: np.ndarray) -> None:
         dirs = np.array(self.policy.directions(self.obs, slots), dtype=np.float64, order="C")
@@ -877,8 +755,7 @@ class BatchSimulation:
         dyn = np.zeros(len(slots), dtype=np.bool_)
         for i, b in enumerate(slots):
             obj, _, _ = K.nearest_solid(self.phys[b, 0], self.phys[b, 1], self.pm.segs[b],
-                                        env.seg_obj, env.n_segs, self.pm.ring_xy[b], env.ring_off,
-                                        env.n_static_segs, env.n_static_rings, env.n_rings)
+                                        self.pm.ring_xy[b], self.pm.arrays)
             kind = env.obj_kind[obj]
             dyn[i] = kind >= ObjectKind.MOVING  # a moving obstacle or another user
             self.by_cause[b, _CAUSE[int(kind)]] += 1
@@ -889,15 +766,7 @@ class BatchSimulation:
                     trigger=int(obj),
                     direction_rad=math.atan2(dirs[i, 1], dirs[i, 0]),
                     escaped=bool(self.escaped[b] > escaped_before[i])))
-        K.start_resets(
-            slots, dirs, self.phys, self.virt, self.queue, self.q_pos, self.q_len, self.mode,
-            self.reset_timer, self.reset_gain, self.reset_turn, self._freeze, self.resets,
-            self.reset_frames, self.n_turn, self.world.user.turn_step_rad,
-            self.options.antiparallel_fix, self.post_dyn, POST_DYNAMIC_RESET_FRAMES, dyn,
-            self.vm.pause, VIRTUAL_PAUSE_EXTRA_FRAMES, self.pm.pause, PHYSICAL_PAUSE_EXTRA_FRAMES,
-            self.pm.cool, self.stall, self._exact,
-            *((self.prev, self._authors_turn_step) if self.rules.authors_arithmetic else ()),
-        )
+        K.start_resets(slots, dirs, dyn, self.s, self.pm.arrays, self.vm.arrays, self.r)
 
     def _chain_repeats(self, slots: np.ndarray, dirs: np.ndarray,
                        moved: np.ndarray) -> np.ndarray:
@@ -927,21 +796,24 @@ class BatchSimulation:
         """The reset escape (:mod:`walker.resets.escape`) on the policy's directions."""
         env, user, rules = self.world.physical, self.world.user, self.rules
         changed = np.zeros(len(slots), dtype=np.bool_)
-        escape_directions(
-            slots, dirs, self.phys, self.pm.segs, env.n_static_segs if rules.body else env.n_segs,
-            env.n_segs, env.seg_obj, env.n_objects, user.radius_m if rules.body else 0.0,
-            user.trigger_distance_m, rules.corner_normal, escape_lookahead_m(user.step_m),
-            escape_margin_rad(user.turn_step_rad, user.timestep_s, user.walk_speed_mps), walk_only,
-            changed)
+        rule = EscapeRule(
+            n_walk=int(env.n_static_segs if rules.body else env.n_segs), n_segs=int(env.n_segs),
+            seg_obj=env.seg_obj, n_objects=int(env.n_objects),
+            need_m=float(user.radius_m if rules.body else 0.0),
+            trigger_m=float(user.trigger_distance_m), corner_normal=bool(rules.corner_normal),
+            length_m=float(escape_lookahead_m(user.step_m)),
+            margin_rad=float(escape_margin_rad(user.turn_step_rad, user.timestep_s,
+                                               user.walk_speed_mps)))
+        escape_directions(slots, dirs, self.phys, self.pm.segs, rule, walk_only, changed)
         self.escaped[slots] += changed
 
-    def _record(self, gains) -> None:
+    def _record(self) -> None:
         for b in np.flatnonzero(self.live):
             resetting = self.mode[b] == K.MODE_RESET
             dth, dpos = self.delta[b, 2], math.hypot(self.delta[b, 0], self.delta[b, 1])
             code = 2 if resetting else (0 if dpos else (1 if dth else 3))
             if self.decide[b]:
-                g = (gains.rotation[b], gains.translation[b], gains.curvature_rad_per_s[b])
+                g = (self.g_rot[b], self.g_trans[b], self.g_curv[b])
             else:
                 g = (self.reset_gain[b], 1.0, 0.0)
             f = self.frames[b] - 1
