@@ -3,8 +3,9 @@
 Floors (a module may import its own floor and those below it):
 
 0. ``walker.types``, ``walker.errors``, ``walker.params``, ``walker.defaults``: plain data
-1. ``walker.geometry`` (kernels), ``walker.world``, ``walker.observation``, the YAML reader and
-   the geometry checks of files (``walker.files.yamlfile``, ``walker.files.worldcheck``)
+1. ``walker.geometry`` (kernels), ``walker.world``, ``walker.observation``, the YAML reader, the
+   geometry checks of files and the environments of world files (``walker.files.yamlfile``,
+   ``walker.files.worldcheck``, ``walker.files.envfile``)
 2. ``walker.geometry.visibility``, ``walker.geometry.visindex``, ``walker.geometry.potential``
 3. the plugins: ``walker.paths``, ``walker.resets``, ``walker.controllers`` (controllers never see
    physics or the frame loop)
@@ -27,7 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 FLOORS = [
     ("walker.types", "walker.errors", "walker.params", "walker.defaults", "walker.registry"),
     ("walker.geometry.kernels", "walker.geometry", "walker.world", "walker.observation",
-     "walker.files", "walker.files.yamlfile", "walker.files.worldcheck", "walker.files.atomic"),
+     "walker.files", "walker.files.yamlfile", "walker.files.worldcheck", "walker.files.envfile",
+     "walker.files.atomic"),
     ("walker.geometry.visibility", "walker.geometry.visindex", "walker.geometry.potential"),
     ("walker.paths", "walker.resets", "walker.controllers"),
     ("walker.files.worldfile", "walker.files.worldgen", "walker.files.bundle",
