@@ -38,6 +38,7 @@ import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -212,6 +213,32 @@ def _cos_sin(a, cos_mode):
 
 
 # --- the samplers ----------------------------------------------------------------------------
+class _Room(NamedTuple):
+    """The arrays of an :class:`AuthorsEnv`, as the compiled samplers take them."""
+
+    verts: np.ndarray
+    ring_off: np.ndarray
+    walls: np.ndarray
+    box: np.ndarray
+
+
+class _Draws(NamedTuple):
+    """The constants of one stream's draws (float32 unless said): the heading's uniform
+    denominator, the distance's and the angle's lower bounds and denominators, the corridor
+    half-width and the clearance, the cos of ``rad_2_vec`` (a :data:`COS_OVERLOADS` value) and the
+    tries per point (ints)."""
+
+    heading_den: np.float32
+    r_lo: np.float32
+    r_den: np.float32
+    phi_lo: np.float32
+    phi_den: np.float32
+    half_width: np.float32
+    clearance_m: np.float32
+    cos_mode: int
+    max_tries: int
+
+
 @njit(cache=True)
 def _draw(ring, meta, lo, den):
     """lo + float(rand()) / den, in float32."""
@@ -219,57 +246,58 @@ def _draw(ring, meta, lo, den):
 
 
 @njit(cache=True)
-def _sample_point(ring, meta, verts, ring_off, walls, box, clearance_m, max_tries):
+def _sample_point(ring, meta, room, draws):
     """environment sample_point: (x, y, ok) — x then y per try, redrawn until legal and clear."""
-    for _ in range(max_tries):
+    box = room.box
+    for _ in range(draws.max_tries):
         x = _draw(ring, meta, box[0], box[2])
         y = _draw(ring, meta, box[1], box[3])
-        if _is_legal(x, y, verts, ring_off) and _clearance(x, y, walls) > clearance_m:
+        if (_is_legal(x, y, room.verts, room.ring_off)
+                and _clearance(x, y, room.walls) > draws.clearance_m):
             return x, y, True
     return _ZERO, _ZERO, False
 
 
 @njit(cache=True)
-def _sample_waypoint(ring, meta, qx, qy, verts, ring_off, walls, r_lo, r_den, phi_lo, phi_den,
-                     half_width, clearance_m, cos_mode, max_tries):
+def _sample_waypoint(ring, meta, qx, qy, room, draws):
     """motion_model::sample_point: (x, y, ok) — r then φ per try, w = rad_2_vec(φ)·r + q."""
-    for _ in range(max_tries):
-        r = _draw(ring, meta, r_lo, r_den)
-        phi = _draw(ring, meta, phi_lo, phi_den)
-        c, s = _cos_sin(phi, cos_mode)
+    for _ in range(draws.max_tries):
+        r = _draw(ring, meta, draws.r_lo, draws.r_den)
+        phi = _draw(ring, meta, draws.phi_lo, draws.phi_den)
+        c, s = _cos_sin(phi, draws.cos_mode)
         wx = c * r + qx
         wy = s * r + qy
-        if (_is_legal(wx, wy, verts, ring_off) and _corridor_free(qx, qy, wx, wy, half_width, walls)
-                and _clearance(wx, wy, walls) > clearance_m):
+        if (_is_legal(wx, wy, room.verts, room.ring_off)
+                and _corridor_free(qx, qy, wx, wy, draws.half_width, room.walls)
+                and _clearance(wx, wy, room.walls) > draws.clearance_m):
             return wx, wy, True
     return _ZERO, _ZERO, False
 
 
 @njit(cache=True)
-def _draw_path(ring, meta, v_verts, v_off, v_walls, v_box, p_verts, p_off, p_walls, p_box,
-               heading_den, r_lo, r_den, phi_lo, phi_den, half_width, clearance_m, cos_mode,
-               max_tries, start, wps):
-    """All draws of one path. start ← (vx, vy, px, py, θv, θp); wps (n, 2) ← waypoints.
+def _draw_path(ring, meta, virtual, physical, draws, start, wps):
+    """All draws of one path in the rooms ``virtual`` and ``physical`` (:class:`_Room`) with the
+    constants ``draws`` (:class:`_Draws`). start ← (vx, vy, px, py, θv, θp); wps (n, 2) ←
+    waypoints.
 
     Returns 0 on success, 1/2 if the virtual/physical start failed, 3 + k if waypoint k failed.
     """
-    vx, vy, ok = _sample_point(ring, meta, v_verts, v_off, v_walls, v_box, clearance_m, max_tries)
+    vx, vy, ok = _sample_point(ring, meta, virtual, draws)
     if not ok:
         return 1
-    px, py, ok = _sample_point(ring, meta, p_verts, p_off, p_walls, p_box, clearance_m, max_tries)
+    px, py, ok = _sample_point(ring, meta, physical, draws)
     if not ok:
         return 2
     start[0] = vx
     start[1] = vy
     start[2] = px
     start[3] = py
-    start[4] = _draw(ring, meta, _ZERO, heading_den)
-    start[5] = _draw(ring, meta, _ZERO, heading_den)
+    start[4] = _draw(ring, meta, _ZERO, draws.heading_den)
+    start[5] = _draw(ring, meta, _ZERO, draws.heading_den)
     qx = vx
     qy = vy
     for k in range(wps.shape[0]):
-        qx, qy, ok = _sample_waypoint(ring, meta, qx, qy, v_verts, v_off, v_walls, r_lo, r_den,
-                                      phi_lo, phi_den, half_width, clearance_m, cos_mode, max_tries)
+        qx, qy, ok = _sample_waypoint(ring, meta, qx, qy, virtual, draws)
         if not ok:
             return 3 + k
         wps[k, 0] = qx
@@ -410,6 +438,9 @@ class AuthorsEnv:
     walls: np.ndarray
     box: np.ndarray
 
+    def _room(self) -> _Room:
+        return _Room(verts=self.verts, ring_off=self.ring_off, walls=self.walls, box=self.box)
+
 
 def authors_env(env: Environment) -> AuthorsEnv:
     """The float32 view of ``env`` that the authors' samplers use (static environments only).
@@ -472,16 +503,17 @@ class AuthorsPathStream:
         self.cos_overload = cos_overload
         self._cos = _cos_code(cos_overload)
         self._max_tries = int(max_tries)
-        self._venv = authors_env(world.virtual)
-        self._penv = authors_env(world.physical)
+        self._virtual = authors_env(world.virtual)._room()
+        self._physical = authors_env(world.physical)._room()
         p = world.path.params
         self._n_waypoints = int(p["waypoints"])
         r_lo, r_hi = float(p["min_distance_m"]), float(p["max_distance_m"])
-        self._r = (_F32(r_lo), uniform_denominator_f32(r_lo, r_hi))
-        self._phi = (-_F32_PI, uniform_denominator_f32(-_F32_PI, _F32_PI))
-        self._heading_den = uniform_denominator_f32(0.0, _F32_TWO_PI)
-        self._half_width = _F32(world.user.radius_m)
-        self._clearance = _F32(world.user.trigger_distance_m)
+        self._draws = _Draws(
+            heading_den=uniform_denominator_f32(0.0, _F32_TWO_PI),
+            r_lo=_F32(r_lo), r_den=uniform_denominator_f32(r_lo, r_hi),
+            phi_lo=-_F32_PI, phi_den=uniform_denominator_f32(-_F32_PI, _F32_PI),
+            half_width=_F32(world.user.radius_m), clearance_m=_F32(world.user.trigger_distance_m),
+            cos_mode=self._cos, max_tries=self._max_tries)
         g = GlibcRand(self.seed)
         g.rand()  # the authors discard one value after srand
         self._starts: list[RandState] = [g.state]
@@ -497,12 +529,8 @@ class AuthorsPathStream:
         ring, meta = g.arrays()
         start = np.zeros(6, dtype=np.float32)
         wps = np.zeros((self._n_waypoints, 2), dtype=np.float32)
-        v, p = self._venv, self._penv
         before = g.drawn
-        status = _draw_path(ring, meta, v.verts, v.ring_off, v.walls, v.box, p.verts, p.ring_off,
-                            p.walls, p.box, self._heading_den, self._r[0], self._r[1], self._phi[0],
-                            self._phi[1], self._half_width, self._clearance, self._cos,
-                            self._max_tries, start, wps)
+        status = _draw_path(ring, meta, self._virtual, self._physical, self._draws, start, wps)
         if status:
             what = (("virtual start pose", "physical start pose")[status - 1] if status < 3
                     else f"virtual path waypoint {status - 3}")
