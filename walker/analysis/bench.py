@@ -25,7 +25,7 @@ from walker.resets import make_reset_policy
 from walker.simulation.sim import BatchSimulation, SimOptions
 from walker.world import World
 
-__all__ = ["BenchRow", "ROWS", "USERS", "USERS_CONTROLLERS", "bench_frames", "bench_users",
+__all__ = ["BenchRow", "BenchSettings", "ROWS", "USERS", "USERS_CONTROLLERS", "bench_frames", "bench_users",
            "bench_visibility", "run_benchmarks", "format_rows"]
 
 ROWS = ("frames", "trial", "visibility", "memory", "paper", "users", "scaling")
@@ -213,20 +213,18 @@ def bench_paper(paths: int, workers: int = 2) -> float:
         return time.perf_counter() - t0
 
 
-def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
-                   slots: int = 16, repeats: int = 3, trial_paths: int = 4,
-                   memory_paths: int = 1000,
-                   paper_paths: int = 10, rows: Sequence[str] | None = None,
-                   users: Sequence[int] = USERS, users_controllers: Sequence[str] | None = None,
-                   waypoints: int | None = None, edges: Sequence[int] | None = None,
-                   frames_edges: Sequence[int] | None = None, queries: int = 2000,
-                   plot: str | os.PathLike | None = None) -> list[BenchRow]:
-    """The rows of ``walker bench``'s speed table: the groups ``rows`` of :data:`ROWS` (default:
-    all; ``paper_paths=0`` skips the whole-paper row too).
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BenchSettings:
+    """What :func:`run_benchmarks` measures, and how much: the options of ``walker bench``.
+
+    The groups ``rows`` of :data:`ROWS` (default: all; ``paper_paths=0`` skips the whole-paper
+    row too).
 
     The ``frames`` group has frames/s of ``paths`` trials of each controller, ``slots`` in
     lockstep; the ``trial`` group frames/s of ``trial_paths`` trials one at a time (one slot) for
-    the controllers with one-trial targets (:data:`FRAMES_TARGETS`).
+    the controllers with one-trial targets (:data:`FRAMES_TARGETS`); ``memory`` the growth of the
+    resident size over ``memory_paths`` trials; ``paper`` the wall time of ``walker paper
+    --paths paper_paths``; every timing is the median of ``repeats``.
 
     The ``users`` group has one row per controller of ``users_controllers`` (default:
     :data:`USERS_CONTROLLERS`, or ``controllers`` if given) per number of users in ``users``:
@@ -241,30 +239,62 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
     environment is a generated city block of ``frames_edges`` edges (default
     :data:`~walker.analysis.scaling.FRAMES_EDGES`) and whose physical room is Exp 1's; ``plot``
     writes the figure of both (:func:`~walker.analysis.scaling.plot_scaling`).
+
+    The sequences are kept as tuples.
     """
+
+    controllers: Sequence[str] | None = None
+    """Controllers of the frames/s rows (default: the bundled vispoly, arc, apf, s2c and none)."""
+    paths: int = 16
+    slots: int = 16
+    repeats: int = 3
+    trial_paths: int = 4
+    memory_paths: int = 1000
+    paper_paths: int = 10
+    rows: Sequence[str] | None = None
+    users: Sequence[int] = USERS
+    users_controllers: Sequence[str] | None = None
+    waypoints: int | None = None
+    edges: Sequence[int] | None = None
+    frames_edges: Sequence[int] | None = None
+    queries: int = 2000
+    plot: str | os.PathLike | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("controllers", "rows", "users", "users_controllers", "edges", "frames_edges"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, tuple(value))
+
+
+def run_benchmarks(settings: BenchSettings | None = None) -> list[BenchRow]:
+    """The rows of ``walker bench``'s speed table, as ``settings`` asks (default:
+    :class:`BenchSettings`' defaults, every group)."""
     from walker.controllers import CONTROLLERS
 
-    wanted = set(ROWS if rows is None else rows)
+    s = BenchSettings() if settings is None else settings
+
+    wanted = set(ROWS if s.rows is None else s.rows)
     unknown = wanted - set(ROWS)
     if unknown:
         raise ValueError(f"unknown bench rows {sorted(unknown)}; expected some of {', '.join(ROWS)}")
-    targets = {k: f"≥ {v:,}" for k, v in FRAMES_TARGETS.get(slots, {}).items()}
+    targets = {k: f"≥ {v:,}" for k, v in FRAMES_TARGETS.get(s.slots, {}).items()}
     exp1 = _world("exp1")
     out = []
-    names = controllers or [c for c in ("vispoly", "arc", "apf", "s2c", "none") if c in CONTROLLERS]
+    names = s.controllers or [c for c in ("vispoly", "arc", "apf", "s2c", "none") if c in CONTROLLERS]
     if "frames" in wanted:
         for name in names:
-            fps, frames = bench_frames(exp1, name, paths=paths, slots=slots, repeats=repeats)
+            fps, frames = bench_frames(exp1, name, paths=s.paths, slots=s.slots, repeats=s.repeats)
             out.append(BenchRow(f"{name} frames/s, exp1, one core", fps, "frames/s",
                                 targets.get(name, ""),
-                                f"{frames} frames, {paths} paths, {slots} slots"))
+                                f"{frames} frames, {s.paths} paths, {s.slots} slots"))
     if "trial" in wanted:  # what render, plot and a Python user stepping one simulation get
         for name, target in FRAMES_TARGETS[1].items():
-            if controllers and name not in controllers or name not in CONTROLLERS:
+            if s.controllers and name not in s.controllers or name not in CONTROLLERS:
                 continue
-            fps, frames = bench_frames(exp1, name, paths=trial_paths, slots=1, repeats=repeats)
+            fps, frames = bench_frames(exp1, name, paths=s.trial_paths, slots=1, repeats=s.repeats)
             out.append(BenchRow(f"{name} frames/s, exp1, one trial alone", fps, "frames/s",
-                                f"≥ {target:,}", f"{frames} frames, {trial_paths} paths, 1 slot"))
+                                f"≥ {target:,}", f"{frames} frames, {s.trial_paths} paths, 1 slot"))
     try:
         import walker.geometry.visibility  # noqa: F401
     except ImportError:
@@ -280,42 +310,40 @@ def run_benchmarks(*, controllers: Sequence[str] | None = None, paths: int = 16,
             out.append(BenchRow(f"visibility polygon, {label}", api, "µs/query", target,
                                 f"public API; compiled loop {kernel:.2f} µs/query"))
     if "memory" in wanted:
-        first, last, frames = bench_memory(exp1, paths=memory_paths, slots=slots)
-        out.append(BenchRow(f"memory growth, {memory_paths}-path arc run", last - first, "MB",
-                            "flat", f"RSS {first:.1f} MB after {slots} paths, {last:.1f} MB "
-                                    f"after {memory_paths} ({frames} frames)"))
+        first, last, frames = bench_memory(exp1, paths=s.memory_paths, slots=s.slots)
+        out.append(BenchRow(f"memory growth, {s.memory_paths}-path arc run", last - first, "MB",
+                            "flat", f"RSS {first:.1f} MB after {s.slots} paths, {last:.1f} MB "
+                                    f"after {s.memory_paths} ({frames} frames)"))
     if "users" in wanted:
-        world = with_waypoints(exp2, waypoints)
-        legs = "" if waypoints is None else f", {waypoints}-waypoint paths"
-        for name in users_controllers or controllers or USERS_CONTROLLERS:
-            for n in users:
-                fps, frames, lockstep = bench_users(world, name, n, paths=paths, slots=slots,
-                                                    repeats=repeats)
+        world = with_waypoints(exp2, s.waypoints)
+        legs = "" if s.waypoints is None else f", {s.waypoints}-waypoint paths"
+        for name in s.users_controllers or s.controllers or USERS_CONTROLLERS:
+            for n in s.users:
+                fps, frames, lockstep = bench_users(world, name, n, paths=s.paths, slots=s.slots,
+                                                    repeats=s.repeats)
                 out.append(BenchRow(
                     f"{name} user-frames/s with {n} user{'s' if n > 1 else ''}, exp2 physical "
                     "room, one core", fps, "user-frames/s", "",
-                    f"{frames} user-frames, {paths} trials × {n}{legs}; {lockstep} trials in "
+                    f"{frames} user-frames, {s.paths} trials × {n}{legs}; {lockstep} trials in "
                     f"lockstep ({lockstep * n} user slots)"))
     if "scaling" in wanted:
-        out += _scaling_rows(exp1, edges, frames_edges, queries=queries, repeats=repeats,
-                             paths=paths, slots=slots, waypoints=waypoints, plot=plot)
-    if "paper" in wanted and paper_paths:
-        wall = bench_paper(paper_paths)
-        out.append(BenchRow(f"walker paper --paths {paper_paths}, 2 workers", wall / 60, "min",
+        out += _scaling_rows(exp1, s)
+    if "paper" in wanted and s.paper_paths:
+        wall = bench_paper(s.paper_paths)
+        out.append(BenchRow(f"walker paper --paths {s.paper_paths}, 2 workers", wall / 60, "min",
                             "≤ 1.5 (100 paths)", f"{wall:.0f} s wall, 4 experiments × 4 "
                                                 "controllers"))
     return out
 
 
-def _scaling_rows(exp1: World, edges, frames_edges, *, queries: int, repeats: int, paths: int,
-                  slots: int, waypoints: int | None, plot) -> list[BenchRow]:
+def _scaling_rows(exp1: World, s: BenchSettings) -> list[BenchRow]:
     from walker.analysis import scaling as sc
 
     out = []
     timings = []
     for kind in sc.KINDS:
-        for e in sc.SCALING_EDGES if edges is None else edges:
-            t = sc.bench_queries(kind, e, queries=queries, repeats=repeats)
+        for e in sc.SCALING_EDGES if s.edges is None else s.edges:
+            t = sc.bench_queries(kind, e, queries=s.queries, repeats=s.repeats)
             timings.append(t)
             where = f"{kind} {'floor' if kind == 'office' else 'block'}, {e:,} edges"
             out.append(BenchRow(f"visibility query, {where}, old sweep", t.sweep_us, "µs/query",
@@ -327,15 +355,15 @@ def _scaling_rows(exp1: World, edges, frames_edges, *, queries: int, repeats: in
                 f"{t.ring_vertices:.0f} ring vertices, {t.triangles} triangles, build "
                 f"{t.build_s:.2f} s"))
     frames = []
-    for e in sc.FRAMES_EDGES if frames_edges is None else frames_edges:
-        world = with_waypoints(sc.scaling_world(e, exp1.physical), waypoints)
-        fps, n_frames = bench_frames(world, "vispoly", paths=paths, slots=slots, repeats=repeats)
+    for e in sc.FRAMES_EDGES if s.frames_edges is None else s.frames_edges:
+        world = with_waypoints(sc.scaling_world(e, exp1.physical), s.waypoints)
+        fps, n_frames = bench_frames(world, "vispoly", paths=s.paths, slots=s.slots, repeats=s.repeats)
         frames.append((world.virtual.n_static_segs, fps))
         out.append(BenchRow(f"vispoly frames/s, {e:,}-edge virtual city block, exp1 physical "
                             "room, one core", fps, "frames/s", "≥ 50,000" if e == 10000 else "",
-                            f"{n_frames} frames, {paths} paths, {slots} slots"))
-    if plot is not None:
-        sc.plot_scaling(timings, frames, plot)
+                            f"{n_frames} frames, {s.paths} paths, {s.slots} slots"))
+    if s.plot is not None:
+        sc.plot_scaling(timings, frames, s.plot)
     return out
 
 

@@ -517,15 +517,15 @@ def _cmd_list(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from walker.analysis.bench import format_rows, run_benchmarks
+    from walker.analysis.bench import BenchSettings, format_rows, run_benchmarks
 
     names = args.controllers.split(",") if args.controllers else None
-    rows = run_benchmarks(controllers=names, paths=args.paths, slots=args.slots,
-                          repeats=args.repeats, trial_paths=args.trial_paths,
-                          memory_paths=args.memory_paths,
-                          paper_paths=args.paper_paths, rows=args.rows, users=args.users,
-                          waypoints=args.waypoints, edges=args.edges,
-                          frames_edges=args.frames_edges, queries=args.queries, plot=args.plot)
+    rows = run_benchmarks(BenchSettings(
+        controllers=names, paths=args.paths, slots=args.slots, repeats=args.repeats,
+        trial_paths=args.trial_paths, memory_paths=args.memory_paths,
+        paper_paths=args.paper_paths, rows=args.rows, users=args.users,
+        waypoints=args.waypoints, edges=args.edges, frames_edges=args.frames_edges,
+        queries=args.queries, plot=args.plot))
     print(format_rows(rows))
     return 0
 
