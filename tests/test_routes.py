@@ -150,6 +150,30 @@ def test_every_run_option_is_in_the_matrix():
                          "RUN_CASES (or say in NOT_TRIAL_OPTIONS why they change no trial)")
 
 
+def test_switches_by_name_and_as_sim_options_give_the_same_trials(world_file):
+    """simulate()'s switches are SimOptions' fields: by name, as one ``options``, or both (a
+    name replaces its field)."""
+    from walker.simulation.sim import SimOptions
+
+    kw = {"hull_check": True, "antiparallel_fix": False, "rng": "c_rand"}
+    want = _api_rows(world_file, **kw)
+    assert _api_rows(world_file, options=SimOptions(**kw)) == want
+    assert _api_rows(world_file, options=SimOptions(hull_check=True, rng="numpy"),
+                     antiparallel_fix=False, rng="c_rand") == want
+
+
+def test_an_unknown_switch_is_a_type_error_naming_the_closest_keyword(world_file):
+    with pytest.raises(TypeError, match=r"^simulate\(\) got an unexpected keyword argument "
+                       r"'hul_check'\. Did you mean 'hull_check'\?$"):
+        walker.simulate(str(world_file), hul_check=True)
+    with pytest.raises(TypeError, match=r"'seeds'\. Did you mean 'seed'\?$"):
+        walker.simulate(str(world_file), seeds=3)
+    with pytest.raises(TypeError, match=r"'zzz' \(the switches are SimOptions' fields: .*trace"):
+        walker.simulate(str(world_file), zzz=1)
+    with pytest.raises(TypeError, match="expected a SimOptions, got dict"):
+        walker.simulate(str(world_file), options={"trace": True})
+
+
 CASES = [(opt, i, extra, kw) for opt, cases in RUN_CASES.items()
          for i, (extra, kw) in enumerate(cases)]
 

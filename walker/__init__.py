@@ -83,13 +83,9 @@ def simulate(
     params: Mapping[str, Any] | None = None,
     reset: str | type[ResetPolicy] | None = None,
     reset_params: Mapping[str, Any] | None = None,
-    users: int | None = None,
-    hull_check: bool = False,
-    antiparallel_fix: bool = True,
-    trace: bool = False,
     slots: int = 16,
-    rng: str | None = None,
-    arithmetic: str | None = None,
+    options: SimOptions | None = None,
+    **switches: Any,
 ) -> list[TrialResult]:
     """Walk paths of one world with one controller; the results in path order.
 
@@ -109,15 +105,31 @@ def simulate(
     params, reset, reset_params
         Controller parameters, the reset policy (default: the world's setting, else the
         controller's own) and its parameters; they override the world file's settings.
+    slots : int
+        Trials simulated in lockstep (results do not depend on it).
+    options : SimOptions, optional
+        The switches of the loop as one value (default: :class:`SimOptions`' defaults); a switch
+        also given by name replaces its field.
+    **switches
+        The fields of :class:`SimOptions` by name (below, under Other Parameters):
+        ``simulate(world, hull_check=True, trace=True)``. Any other name is a ``TypeError``
+        that names the closest valid one.
+
+    Other Parameters
+    ----------------
     users : int, optional
         Users sharing the physical room (default: the world's ``user.count``); each walks their
         own path, and the results have one row per user per path.
     hull_check : bool
         Force the whole-body rules also in a world that chooses the authors' (docs/model.md).
-    antiparallel_fix, trace
-        See :class:`SimOptions`.
-    slots : int
-        Trials simulated in lockstep (results do not depend on it).
+    antiparallel_fix : bool
+        Treat a reset target exactly behind the user as a half turn (the default);
+        ``False`` reproduces the authors' zero-gain reset (docs/differences.md#antiparallel).
+    trace : bool
+        Record a per-frame trace of every trial (``TrialResult.trace``).
+    fused : bool
+        Run frames in the fused compiled loop where the controller offers it (the default);
+        ``False`` steps frame by frame. The results are the same either way.
     rng, arithmetic : str, optional
         Force ``path.rng`` (``"c_rand"``: the authors' C ``rand()`` stream, seeded with ``seed``)
         and ``simulation.arithmetic`` (``"authors"``: their float32); docs/model.md#c-rand and
@@ -129,7 +141,13 @@ def simulate(
         One per path (and user), with ``status`` ``"ok"`` or why the trial did not finish; the
         controller is labelled as in ``trials.csv``: its name, then the parameters and reset
         policy set here (``vispoly[bisector=angular]``).
+
+    Raises
+    ------
+    TypeError
+        For a keyword that is neither a parameter above nor a field of :class:`SimOptions`.
     """
+    _check_switches(options, switches)  # before any work, as Python checks its own keywords
     if not isinstance(world, World):
         world = load_world(world)
     indices = _path_indices(paths)
@@ -141,14 +159,33 @@ def simulate(
     spec = ControllerSpec(name=name, params=tuple((params or {}).items()), reset=policy,
                           reset_params=tuple((reset_params or {}).items()))
     ctrl, pol = spec.build(world)
-    options = SimOptions(hull_check=hull_check, antiparallel_fix=antiparallel_fix, trace=trace,
-                         users=users, rng=rng, arithmetic=arithmetic)
+    options = dataclasses.replace(SimOptions() if options is None else options, **switches)
     sim = BatchSimulation(world, ctrl, pol, seed=seed, n_slots=max(1, min(slots, len(indices))),
                           options=options)
     results = sorted(sim.run(indices), key=lambda r: (indices.index(r.path), r.user))
     # labelled as in trials.csv (e.g. vispoly[bisector=angular]): the same rows on every route
     return [r if r.controller == spec.label else dataclasses.replace(r, controller=spec.label)
             for r in results]
+
+
+def _check_switches(options: SimOptions | None, switches: Mapping[str, Any]) -> None:
+    """TypeError unless ``options`` is None or a :class:`SimOptions` and every name of
+    ``switches`` is a field of SimOptions; the message names the closest keyword
+    :func:`simulate` takes, as Python's does for a function's own keywords."""
+    import difflib
+    import inspect
+
+    if options is not None and not isinstance(options, SimOptions):
+        raise TypeError(f"simulate() options: expected a SimOptions, got {type(options).__name__}")
+    fields = [f.name for f in dataclasses.fields(SimOptions)]
+    for name in switches:
+        if name not in fields:
+            own = [p.name for p in inspect.signature(simulate).parameters.values()
+                   if p.kind is not inspect.Parameter.VAR_KEYWORD]
+            close = difflib.get_close_matches(name, [*fields, *own], n=1)
+            hint = (f". Did you mean {close[0]!r}?" if close
+                    else f" (the switches are SimOptions' fields: {', '.join(fields)})")
+            raise TypeError(f"simulate() got an unexpected keyword argument {name!r}{hint}")
 
 
 def _path_indices(paths) -> list[int]:
