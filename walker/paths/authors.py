@@ -110,6 +110,15 @@ def _length(x, y):
 
 
 @njit(cache=True)
+def _normalize(x, y):
+    """vec2f normalize: (x, y) / length, or (x, y) unchanged when the length is 0."""
+    ll = _length(x, y)
+    if ll != _ZERO:
+        return x / ll, y / ll
+    return x, y
+
+
+@njit(cache=True)
 def _point_segment_distance(s1x, s1y, s2x, s2y, px, py):
     """geom::line_point_distance in float32: t = dot / (|d|·|d|), clamped to [0, 1]."""
     dx = s2x - s1x
@@ -181,12 +190,7 @@ def _clearance(px, py, walls):
 @njit(cache=True)
 def _corridor_free(p1x, p1y, p2x, p2y, half_width, walls) -> bool:
     """motion_model::check_path_for_collision: p1→p2 and its rails at ±half_width cross no wall."""
-    ox = p1x - p2x
-    oy = p1y - p2y
-    ll = _length(ox, oy)
-    if ll != _ZERO:
-        ox = ox / ll
-        oy = oy / ll
+    ox, oy = _normalize(p1x - p2x, p1y - p2y)
     ux = -oy * half_width
     uy = ox * half_width
     dx = oy * half_width
@@ -319,13 +323,7 @@ def _expand_f32(x0, y0, th0, wps, step, turn_step, cos_mode, out):
     for k in range(wps.shape[0]):
         gx = wps[k, 0]
         gy = wps[k, 1]
-        # next_dir = normalize(goal - cur)
-        ddx = gx - cx
-        ddy = gy - cy
-        ll = _length(ddx, ddy)
-        if ll != _ZERO:
-            ddx = ddx / ll
-            ddy = ddy / ll
+        ddx, ddy = _normalize(gx - cx, gy - cy)  # next_dir = normalize(goal - cur)
         # signed_angle(rad_2_vec(th), next_dir)
         hx, hy = _cos_sin(th, cos_mode)
         denom = math.sqrt(_length(hx, hy) * _length(ddx, ddy))
