@@ -30,7 +30,7 @@ from walker.geometry.visindex import engine_index
 from walker.simulation import frame as K
 from walker.simulation.physics import BatchSpace
 from walker.simulation.sim import BatchSimulation, SimOptions
-from walker.simulation.state import EnvArrays
+from walker.simulation.state import EnvArrays, EnvGeometry
 from walker.types import MovingObstacleSpec, frozen_array
 from walker.world import Environment, place_moving_obstacles
 
@@ -55,10 +55,12 @@ def _env_arrays(e: Environment, segs: np.ndarray, rings: np.ndarray, use) -> Env
                      released=np.zeros(0, dtype=np.int64),
                      radii=np.ascontiguousarray(e.moving_radii),
                      sides=np.ascontiguousarray(e.moving_sides), segs=segs, ring_xy=rings,
-                     ring_off=e.ring_off, seg_obj=e.seg_obj, obj_kind=e.obj_kind,
-                     n_segs=int(e.n_segs), n_rings=int(e.n_rings),
-                     n_static_segs=int(e.n_static_segs), n_static_rings=int(e.n_static_rings),
-                     ring_static=int(e.ring_off[e.n_static_rings]), use_index=ix.use,
+                     geo=EnvGeometry(ring_off=e.ring_off, seg_obj=e.seg_obj, obj_kind=e.obj_kind,
+                                     n_segs=int(e.n_segs), n_rings=int(e.n_rings),
+                                     n_static_segs=int(e.n_static_segs),
+                                     n_static_rings=int(e.n_static_rings),
+                                     ring_static=int(e.ring_off[e.n_static_rings])),
+                     use_index=ix.use,
                      ix=ix.arrays, h=np.zeros(16))
 
 
@@ -76,7 +78,8 @@ def _codes(sim: BatchSimulation, sel: np.ndarray) -> np.ndarray:
     dist = np.full((sim.n_slots, 4), np.nan)
     for xy, m, e, col in ((sim.phys, sim.pm, w.physical, K.D_STATIC),
                           (sim.virt, sim.vm, w.virtual, K.D_VIRTUAL_STATIC)):
-        K.measure(sel, xy, _env_arrays(e, m.segs, m.ring_xy, None), dist, col)
+        env_ = _env_arrays(e, m.segs, m.ring_xy, None)
+        K.measure(sel, xy, env_, dist, col, env_.use_index)
     return _classify(sel, dist, w.user.radius_m, w.user.trigger_distance_m)
 
 
@@ -257,7 +260,8 @@ def test_pymunk_and_the_pre_test_at_adversarial_points(seed):
     all_segs = np.repeat(segs[None], n, axis=0)
     all_rings = np.repeat(rings[None], n, axis=0)
     sel = np.ones(n, dtype=np.bool_)
-    K.measure(sel, pts, _env_arrays(e, all_segs, all_rings, False), dist, 0)
+    env_ = _env_arrays(e, all_segs, all_rings, False)
+    K.measure(sel, pts, env_, dist, 0, env_.use_index)
     dist[:, 2:] = np.inf  # no virtual world here
     code = _classify(sel, dist, radius, buffer)
     asked = 0

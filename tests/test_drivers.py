@@ -1,7 +1,7 @@
-"""The drivers (walker.simulation.drivers, walker.simulation.session): an agent that chooses the controller's gains walks the
-controller's trial, a tracked person who walks a simulated trial's physical poses sees its
-virtual poses again, a tracked person's reset asks for the policy's turn and ends when it is
-made; bad frames are refused with one line."""
+"""The drivers (walker.simulation.drivers, walker.simulation.session): an agent that chooses
+the controller's gains walks the controller's trial, a tracked person who walks a simulated
+trial's physical poses sees its virtual poses again, a tracked person's reset asks for the
+policy's turn and ends when it is made; bad frames are refused with one line."""
 
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ from walker.errors import ConfigError
 from walker.observation import Gains
 from walker.resets import make_reset_policy
 from walker.simulation.drivers import AgentActions, SimulatedWalker, TrackedPoses
-from walker.simulation.session import Session, start_trial
 from walker.simulation.frame import TRACE_COLUMNS
+from walker.simulation.session import Session, start_trial
 from walker.simulation.sim import BatchSimulation, SimOptions
 from walker.types import Pose
 

@@ -269,8 +269,8 @@ def test_antiparallel_target_fix():
         sim.virt[0] = (0.0, 0.0, 0.0)
         r = sim.r._replace(n_turn=80, turn_step=DELTA, antiparallel_fix=fix, freeze=False,
                            exact=False, authors=None)
-        start_resets(np.array([0]), np.array([[-1.0, 0.0]]), np.zeros(1, dtype=np.bool_), sim.s,
-                     sim.pm.arrays, sim.vm.arrays, r)
+        start_resets(np.array([0]), np.array([[-1.0, 0.0]]), np.zeros(1, dtype=np.bool_),
+                     sim._reset_arrays, r, None)
         return sim.reset_gain[0], sim.queue[0, :81, 2]
 
     g, h = reset(True)

@@ -118,54 +118,57 @@ TRACE_COLUMNS = (
 
 
 @njit(cache=True)
-def prepare_frame(s, c):
+def prepare_frame(s, c, authors, tracked):
     """Timer management and the next entry of every live slot (docs/model.md#frame-loop).
 
     Reset entries (queued by :func:`start_resets`) come before the path's entries. ``decide[b]``
-    is true where the controller must be asked (normal mode). With ``c.authors``
-    (``simulation.arithmetic: authors``) the virtual turn dθ is measured as the authors'
+    is true where the controller must be asked (normal mode). With ``authors``
+    (``c.authors``: ``simulation.arithmetic: authors``) the virtual turn dθ is measured as the authors'
     ``user_state::step`` does, in float32 (:func:`walker.geometry.float32.virtual_turn_f32`): for
     two float32 entry headings it is then exactly their dθ (docs/model.md#arithmetic).
-    ``c.authors`` None: float64; None rather than False because numba prunes ``authors is not
-    None`` at compile time for a None-typed field, so float64 runs never compile the float32
-    branch. With ``c.tracked`` the motion is the tracked pose's instead (:func:`_tracked_delta`).
+    ``authors`` None: float64; None rather than False because numba prunes ``authors is not
+    None`` at compile time for a None-typed argument (not for a struct's field: the switches are
+    arguments), so float64 runs never compile the float32 branch. With ``tracked``
+    (``c.tracked``) the motion is the tracked pose's instead (:func:`_tracked_delta`).
     """
-    for b in range(s.live.shape[0]):
-        if not s.live[b]:
-            s.decide[b] = False
+    cursor, decide, delta, entries, entry = s.cursor, s.decide, s.delta, s.entries, s.entry
+    from_path, live, mode, post_dyn, prev = s.from_path, s.live, s.mode, s.post_dyn, s.prev
+    q_len, q_pos, queue, reset_timer, turn_left = s.q_len, s.q_pos, s.queue, s.reset_timer, s.turn_left
+    for b in range(live.shape[0]):
+        if not live[b]:
+            decide[b] = False
             continue
-        tracked = c.tracked is not None and c.tracked  # pruned at compile time when None
-        if s.mode[b] == MODE_RESET:
-            if tracked:
-                if s.turn_left[b, 0] <= TURN_DONE_RAD:
-                    s.mode[b] = MODE_OK
-            elif s.reset_timer[b] != 0:
-                s.reset_timer[b] -= 1
+        if mode[b] == MODE_RESET:
+            if tracked is not None and tracked:  # pruned at compile time when None
+                if turn_left[b, 0] <= TURN_DONE_RAD:
+                    mode[b] = MODE_OK
+            elif reset_timer[b] != 0:
+                reset_timer[b] -= 1
             else:
-                s.mode[b] = MODE_OK
-        elif s.post_dyn[b] > 0:
-            s.post_dyn[b] -= 1
-        s.decide[b] = s.mode[b] == MODE_OK
-        if tracked:
+                mode[b] = MODE_OK
+        elif post_dyn[b] > 0:
+            post_dyn[b] -= 1
+        decide[b] = mode[b] == MODE_OK
+        if tracked is not None and tracked:
             _tracked_delta(b, s)
             continue
-        if s.q_pos[b] < s.q_len[b]:
-            j = s.q_pos[b]
+        if q_pos[b] < q_len[b]:
+            j = q_pos[b]
             for i in range(3):
-                s.entry[b, i] = s.queue[b, j, i]
-            s.from_path[b] = False
+                entry[b, i] = queue[b, j, i]
+            from_path[b] = False
         else:
-            j = s.cursor[b]
+            j = cursor[b]
             for i in range(3):
-                s.entry[b, i] = s.entries[b, j, i]
-            s.from_path[b] = True
-        s.delta[b, 0] = s.entry[b, 0] - s.prev[b, 0]
-        s.delta[b, 1] = s.entry[b, 1] - s.prev[b, 1]
-        if c.authors is not None and c.authors:  # pruned at compile time when None
-            s.delta[b, 2] = virtual_turn_f32(np.float32(s.prev[b, 2]), np.float32(s.entry[b, 2]))
+                entry[b, i] = entries[b, j, i]
+            from_path[b] = True
+        delta[b, 0] = entry[b, 0] - prev[b, 0]
+        delta[b, 1] = entry[b, 1] - prev[b, 1]
+        if authors is not None and authors:  # pruned at compile time when None
+            delta[b, 2] = virtual_turn_f32(np.float32(prev[b, 2]), np.float32(entry[b, 2]))
         else:
-            s.delta[b, 2] = signed_angle(math.cos(s.prev[b, 2]), math.sin(s.prev[b, 2]),
-                                         math.cos(s.entry[b, 2]), math.sin(s.entry[b, 2]))
+            delta[b, 2] = signed_angle(math.cos(prev[b, 2]), math.sin(prev[b, 2]),
+                                         math.cos(entry[b, 2]), math.sin(entry[b, 2]))
 
 
 @njit(cache=True)
@@ -174,20 +177,22 @@ def _tracked_delta(b, s):
     would be without redirection (the physical step turned into the virtual frame, the same turn)
     in ``delta``, and ``entry`` the virtual pose it leads to. Controllers decide on it as on a
     path's next entry."""
-    dx = s.tracked[b, 0] - s.phys[b, 0]
-    dy = s.tracked[b, 1] - s.phys[b, 1]
-    dth = signed_angle(math.cos(s.phys[b, 2]), math.sin(s.phys[b, 2]),
-                       math.cos(s.tracked[b, 2]), math.sin(s.tracked[b, 2]))
-    rot = s.virt[b, 2] - s.phys[b, 2]
+    delta, entry, from_path, phys, tracked = s.delta, s.entry, s.from_path, s.phys, s.tracked
+    virt = s.virt
+    dx = tracked[b, 0] - phys[b, 0]
+    dy = tracked[b, 1] - phys[b, 1]
+    dth = signed_angle(math.cos(phys[b, 2]), math.sin(phys[b, 2]),
+                       math.cos(tracked[b, 2]), math.sin(tracked[b, 2]))
+    rot = virt[b, 2] - phys[b, 2]
     cr = math.cos(rot)
     sr = math.sin(rot)
-    s.delta[b, 0] = cr * dx - sr * dy
-    s.delta[b, 1] = sr * dx + cr * dy
-    s.delta[b, 2] = dth
-    s.entry[b, 0] = s.virt[b, 0] + s.delta[b, 0]
-    s.entry[b, 1] = s.virt[b, 1] + s.delta[b, 1]
-    s.entry[b, 2] = wrap_angle(s.virt[b, 2] + dth)
-    s.from_path[b] = False
+    delta[b, 0] = cr * dx - sr * dy
+    delta[b, 1] = sr * dx + cr * dy
+    delta[b, 2] = dth
+    entry[b, 0] = virt[b, 0] + delta[b, 0]
+    entry[b, 1] = virt[b, 1] + delta[b, 1]
+    entry[b, 2] = wrap_angle(virt[b, 2] + dth)
+    from_path[b] = False
 
 
 @njit(cache=True)
@@ -202,38 +207,41 @@ def advance_moving(s, e, c):
     at the end of this frame, so they freeze with the virtual world during resets and stay
     collision-free with the user's ORCA path (docs/model.md#orca).
     """
-    for b in range(s.live.shape[0]):
-        if not s.live[b]:
+    centres, cool, idx, loop, old_centres = e.centres, e.cool, e.idx, e.loop, e.old_centres
+    pause, released, still, sync, track_len = e.pause, e.released, e.still, e.sync, e.track_len
+    tracks, cursor, from_path, live = e.tracks, s.cursor, s.from_path, s.live
+    for b in range(live.shape[0]):
+        if not live[b]:
             continue
         for k in range(e.k):
-            if e.sync[k] == SYNC_USER:
+            if sync[k] == SYNC_USER:
                 continue
-            e.old_centres[b, k, 0] = e.centres[b, k, 0]
-            e.old_centres[b, k, 1] = e.centres[b, k, 1]
-            n = e.track_len[b, k]
-            if e.sync[k] == SYNC_PATH:
-                j = s.cursor[b] + (1 if s.from_path[b] else 0)
+            old_centres[b, k, 0] = centres[b, k, 0]
+            old_centres[b, k, 1] = centres[b, k, 1]
+            n = track_len[b, k]
+            if sync[k] == SYNC_PATH:
+                j = cursor[b] + (1 if from_path[b] else 0)
                 if j > n - 1:
                     j = n - 1
             else:
-                if e.pause[b, k] > 0:
-                    e.pause[b, k] -= 1
-                    e.still[b, k] += 1
-                    if e.still[b, k] >= c.max_still:
-                        e.pause[b, k] = 0
-                        e.cool[b, k] = c.walk_after
-                        e.released[b] += 1
+                if pause[b, k] > 0:
+                    pause[b, k] -= 1
+                    still[b, k] += 1
+                    if still[b, k] >= c.max_still:
+                        pause[b, k] = 0
+                        cool[b, k] = c.walk_after
+                        released[b] += 1
                     continue
-                e.still[b, k] = 0
-                if e.cool[b, k] > 0:
-                    e.cool[b, k] -= 1
-                j = e.idx[b, k]
+                still[b, k] = 0
+                if cool[b, k] > 0:
+                    cool[b, k] -= 1
+                j = idx[b, k]
                 nxt = j + 1
                 if nxt >= n:
-                    nxt = 0 if e.loop[k] else n - 1
-                e.idx[b, k] = nxt
-            e.centres[b, k, 0] = e.tracks[b, k, j, 0]
-            e.centres[b, k, 1] = e.tracks[b, k, j, 1]
+                    nxt = 0 if loop[k] else n - 1
+                idx[b, k] = nxt
+            centres[b, k, 0] = tracks[b, k, j, 0]
+            centres[b, k, 1] = tracks[b, k, j, 1]
 
 
 @njit(cache=True)
@@ -243,46 +251,49 @@ def place_users(sel, s, pm, c, set_old):
     observation's ``others_pose`` / ``others_present``; a user who has left is parked far outside
     the room. With ``set_old`` the bodies' previous centres are kept as ``old_centres`` first (the
     pymunk step moves them from there)."""
+    pm_centres, pm_old_centres, live, others = pm.centres, pm.old_centres, s.live, s.others
+    others_pose, others_present, phys = s.others_pose, s.others_present, s.phys
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
-        for j in range(s.others.shape[1]):
+        for j in range(others.shape[1]):
             k = c.first_body + j
             if set_old:
-                pm.old_centres[b, k, 0] = pm.centres[b, k, 0]
-                pm.old_centres[b, k, 1] = pm.centres[b, k, 1]
-            o = s.others[b, j]
-            if s.live[o]:
-                pm.centres[b, k, 0] = s.phys[o, 0]
-                pm.centres[b, k, 1] = s.phys[o, 1]
+                pm_old_centres[b, k, 0] = pm_centres[b, k, 0]
+                pm_old_centres[b, k, 1] = pm_centres[b, k, 1]
+            o = others[b, j]
+            if live[o]:
+                pm_centres[b, k, 0] = phys[o, 0]
+                pm_centres[b, k, 1] = phys[o, 1]
             else:
-                pm.centres[b, k, 0] = c.park_x
-                pm.centres[b, k, 1] = c.park_y
+                pm_centres[b, k, 0] = c.park_x
+                pm_centres[b, k, 1] = c.park_y
     place_moving(sel, pm)
     for b in range(sel.shape[0]):
-        for j in range(s.others.shape[1]):
-            o = s.others[b, j]
+        for j in range(others.shape[1]):
+            o = others[b, j]
             for i in range(3):
-                s.others_pose[b, j, i] = s.phys[o, i]
-            s.others_present[b, j] = s.live[o]
+                others_pose[b, j, i] = phys[o, i]
+            others_present[b, j] = live[o]
 
 
 @njit(cache=True)
 def place_moving(sel, e):
     """Rewrite the moving obstacles' polygons of the slots with ``sel[b]``
     (:func:`walker.world.place_polygon`, docs/model.md#moving-obstacles)."""
+    centres, radii, ring_xy, segs, sides = e.centres, e.radii, e.ring_xy, e.segs, e.sides
     if e.k == 0:
         return
-    unit = np.empty((int(e.sides.max()), 2))  # a polygon's unit vertices, the same for every slot
-    s0 = e.n_static_segs
-    v0 = e.ring_static
+    unit = np.empty((int(sides.max()), 2))  # a polygon's unit vertices, the same for every slot
+    s0 = e.geo.n_static_segs
+    v0 = e.geo.ring_static
     for k in range(e.k):
-        n = e.sides[k]
+        n = sides[k]
         unit_polygon(n, unit)
         for b in range(sel.shape[0]):
             if sel[b]:
-                place_polygon(e.segs[b], e.ring_xy[b], e.centres[b, k, 0], e.centres[b, k, 1],
-                              e.radii[k], unit, n, s0, v0)
+                place_polygon(segs[b], ring_xy[b], centres[b, k, 0], centres[b, k, 1],
+                              radii[k], unit, n, s0, v0)
         s0 += n
         v0 += n
 
@@ -303,29 +314,32 @@ def _motion_f32(b, s, c):
     ``cos``, the product then taken in double and rounded once (their ARC build); otherwise
     ``cosf`` and a float product (their Vis-Poly build). Each matches its own trace step for step.
     """
+    decide, s_delta, s_entry, g_curv, g_rot = s.decide, s.delta, s.entry, s.g_curv, s.g_rot
+    g_trans, s_phys, reset_gain, reset_turn = s.g_trans, s.phys, s.reset_gain, s.reset_turn
+    s_virt = s.virt
     f32 = np.float32
-    delta, phys, virt, entry = s.delta, s.phys, s.virt, s.entry
+    delta, phys, virt, entry = s_delta, s_phys, s_virt, s_entry
     dx = f32(delta[b, 0])
     dy = f32(delta[b, 1])
     dpos = math.sqrt(dx * dx + dy * dy)
     dth = f32(delta[b, 2])
     th = f32(phys[b, 2])
     two_pi = TWO_PI_F32
-    if s.decide[b]:
-        g = f32(s.g_rot[b])
+    if decide[b]:
+        g = f32(g_rot[b])
         if dth != 0.0:
             th = th + dth * g
             if g != 1.0:
                 th = fmod_f32(th, two_pi)
         if dpos != 0.0:
-            dpos = dpos * f32(s.g_trans[b])
-            if s.g_curv[b] != 0.0:
-                th = th + f32(c.dt) * f32(s.g_curv[b])
+            dpos = dpos * f32(g_trans[b])
+            if g_curv[b] != 0.0:
+                th = th + f32(c.dt) * f32(g_curv[b])
         virt[b, 0] = entry[b, 0]
         virt[b, 1] = entry[b, 1]
         virt[b, 2] = fmod_f32(f32(entry[b, 2]), two_pi)
     else:
-        th = fmod_f32(th + dth * f32(s.reset_gain[b]) + f32(s.reset_turn[b]), two_pi)
+        th = fmod_f32(th + dth * f32(reset_gain[b]) + f32(reset_turn[b]), two_pi)
     if c.authors_double_cos:
         td = np.float64(th)
         phys[b, 0] = f32(phys[b, 0]) + f32(math.cos(td) * np.float64(dpos))
@@ -345,73 +359,79 @@ def _tracked_motion(b, s, c):
     Resetting: the virtual position holds, its heading turns the physical turn over the reset
     gain (none for the freeze-turn), and ``turn_left[b, 0]`` shrinks by the physical turn made in
     the reset's direction (``turn_left[b, 1]``, ±1; :func:`start_resets`)."""
-    dx = s.tracked[b, 0] - s.phys[b, 0]
-    dy = s.tracked[b, 1] - s.phys[b, 1]
-    dth = s.delta[b, 2]
-    th_p = wrap_angle(s.tracked[b, 2])
-    if s.decide[b]:
+    decide, delta, g_curv, g_rot, g_trans = s.decide, s.delta, s.g_curv, s.g_rot, s.g_trans
+    phys, reset_gain, tracked, turn_left, virt = s.phys, s.reset_gain, s.tracked, s.turn_left, s.virt
+    dx = tracked[b, 0] - phys[b, 0]
+    dy = tracked[b, 1] - phys[b, 1]
+    dth = delta[b, 2]
+    th_p = wrap_angle(tracked[b, 2])
+    if decide[b]:
         turn = dth
         if dx != 0.0 or dy != 0.0:
-            turn -= s.g_curv[b] * c.dt
-        turn = turn / s.g_rot[b] if s.g_rot[b] != 0.0 else 0.0
-        th_v = s.virt[b, 2] + turn
-        g_t = s.g_trans[b] if s.g_trans[b] != 0.0 else 1.0
+            turn -= g_curv[b] * c.dt
+        turn = turn / g_rot[b] if g_rot[b] != 0.0 else 0.0
+        th_v = virt[b, 2] + turn
+        g_t = g_trans[b] if g_trans[b] != 0.0 else 1.0
         rot = th_v - th_p
         cr = math.cos(rot)
         sr = math.sin(rot)
-        s.virt[b, 0] += (cr * dx - sr * dy) / g_t
-        s.virt[b, 1] += (sr * dx + cr * dy) / g_t
-        s.virt[b, 2] = wrap_angle(th_v)
+        virt[b, 0] += (cr * dx - sr * dy) / g_t
+        virt[b, 1] += (sr * dx + cr * dy) / g_t
+        virt[b, 2] = wrap_angle(th_v)
     else:
-        if s.reset_gain[b] > 0.0:
-            s.virt[b, 2] = wrap_angle(s.virt[b, 2] + dth / s.reset_gain[b])
-        s.turn_left[b, 0] -= dth * s.turn_left[b, 1]
-    s.phys[b, 0] = s.tracked[b, 0]
-    s.phys[b, 1] = s.tracked[b, 1]
-    s.phys[b, 2] = th_p
+        if reset_gain[b] > 0.0:
+            virt[b, 2] = wrap_angle(virt[b, 2] + dth / reset_gain[b])
+        turn_left[b, 0] -= dth * turn_left[b, 1]
+    phys[b, 0] = tracked[b, 0]
+    phys[b, 1] = tracked[b, 1]
+    phys[b, 2] = th_p
 
 
 @njit(cache=True)
-def apply_motion(s, c):
+def apply_motion(s, c, authors, tracked):
     """Pose update of every live slot (docs/model.md#gains).
 
     Normal mode: the virtual pose becomes the entry; the physical heading turns ``g_rot·dθ``
     (turning frames), then on walking frames the curvature rate turns it ``curv·dt`` before the
     step of ``g_trans·|Δp|`` along the new heading. Reset mode: the physical heading turns
     ``reset_gain·dθ + reset_turn`` (the freeze-turn's fixed turn per frame) and the virtual pose
-    stays frozen (docs/model.md#reset-execution). With ``c.authors`` (``simulation.arithmetic:
-    authors``) the same update in the authors' float32 (:func:`_motion_f32`,
-    docs/model.md#arithmetic); with ``c.tracked``, :func:`_tracked_motion`.
+    stays frozen (docs/model.md#reset-execution). With ``authors`` (``c.authors``:
+    ``simulation.arithmetic: authors``) the same update in the authors' float32
+    (:func:`_motion_f32`, docs/model.md#arithmetic); with ``tracked``, :func:`_tracked_motion`.
+    The switches are True or None, as in :func:`prepare_frame`.
     """
-    phys, virt, delta = s.phys, s.virt, s.delta
-    for b in range(s.live.shape[0]):
-        if not s.live[b]:
+    delta, phys, virt = s.delta, s.phys, s.virt
+    decide, entry, g_curv, g_rot, g_trans = s.decide, s.entry, s.g_curv, s.g_rot, s.g_trans
+    live, old_phys, old_virt, reset_gain = s.live, s.old_phys, s.old_virt, s.reset_gain
+    reset_turn = s.reset_turn
+    for b in range(live.shape[0]):
+        if not live[b]:
             continue
         for i in range(3):
-            s.old_phys[b, i] = phys[b, i]
-            s.old_virt[b, i] = virt[b, i]
-        if c.tracked is not None and c.tracked:  # pruned at compile time when None
+            old_phys[b, i] = phys[b, i]
+            old_virt[b, i] = virt[b, i]
+        if tracked is not None and tracked:  # pruned at compile time when None
             _tracked_motion(b, s, c)
             continue
-        if c.authors is not None and c.authors:  # pruned at compile time when None
+        if authors is not None and authors:  # pruned at compile time when None
             _motion_f32(b, s, c)
             continue
         dth = delta[b, 2]
         dpos = math.hypot(delta[b, 0], delta[b, 1])
         th = phys[b, 2]
-        if s.decide[b]:
+        if decide[b]:
             if dth != 0.0:
-                th += s.g_rot[b] * dth
+                th += g_rot[b] * dth
             if dpos != 0.0:
-                th += s.g_curv[b] * c.dt
-                d = s.g_trans[b] * dpos
+                th += g_curv[b] * c.dt
+                d = g_trans[b] * dpos
                 phys[b, 0] += d * math.cos(th)
                 phys[b, 1] += d * math.sin(th)
-            virt[b, 0] = s.entry[b, 0]
-            virt[b, 1] = s.entry[b, 1]
-            virt[b, 2] = wrap_angle(s.entry[b, 2])
+            virt[b, 0] = entry[b, 0]
+            virt[b, 1] = entry[b, 1]
+            virt[b, 2] = wrap_angle(entry[b, 2])
         else:
-            th += s.reset_gain[b] * dth + s.reset_turn[b]
+            th += reset_gain[b] * dth + reset_turn[b]
             if dpos != 0.0:
                 phys[b, 0] += dpos * math.cos(th)
                 phys[b, 1] += dpos * math.sin(th)
@@ -472,27 +492,29 @@ def signed_clearances(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_r
 
 
 @njit(cache=True)
-def measure(sel, xy, e, dist, col):
+def measure(sel, xy, e, dist, col, use_index):
     """:func:`signed_clearances` of the slots with ``sel[b]`` at ``xy[b]`` in environment ``e``
-    into ``dist[b, col]`` and ``dist[b, col + 1]``; with ``e.use_index`` the static part through
-    the visibility index (a big world, docs/visindex.md#engine; the same distances). ``use_index``
-    None compiles only the sweeps (:class:`walker.geometry.visindex.EngineIndex`)."""
+    into ``dist[b, col]`` and ``dist[b, col + 1]``; with ``use_index`` (``e.use_index``) the
+    static part through the visibility index (a big world, docs/visindex.md#engine; the same
+    distances). ``use_index`` None compiles only the sweeps
+    (:class:`walker.geometry.visindex.EngineIndex`)."""
+    h, ring_xy, segs, g, ix = e.h, e.ring_xy, e.segs, e.geo, e.ix
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
         px = xy[b, 0]
         py = xy[b, 1]
-        if e.use_index is not None and e.use_index:  # pruned at compile time when None
-            ds = index_clearance(px, py, e.ix, e.segs[b], e.n_static_segs)
-            if not index_free(px, py, e.ix, e.h):
+        if use_index is not None and use_index:  # pruned at compile time when None
+            ds = index_clearance(px, py, ix, segs[b], g.n_static_segs)
+            if not index_free(px, py, ix, h):
                 ds = -ds
             dist[b, col] = ds
-            dist[b, col + 1] = moving_clearance(px, py, e.segs[b], e.ring_xy[b], e.ring_off,
-                                                e.n_static_segs, e.n_static_rings, e.n_rings)
+            dist[b, col + 1] = moving_clearance(px, py, segs[b], ring_xy[b], g.ring_off,
+                                                g.n_static_segs, g.n_static_rings, g.n_rings)
         else:
             dist[b, col], dist[b, col + 1] = signed_clearances(
-                px, py, e.segs[b], e.ring_xy[b], e.ring_off, e.n_static_segs, e.n_static_rings,
-                e.n_rings)
+                px, py, segs[b], ring_xy[b], g.ring_off, g.n_static_segs, g.n_static_rings,
+                g.n_rings)
 
 
 @njit(cache=True, inline="always")
@@ -513,7 +535,7 @@ def classify(sel, s, c, reference):
     With ``reference`` every answer is :data:`ANSWER_ASK` (pymunk answers every contact: the
     reference the classification is tested against). ``s.need[0]`` / ``s.need[1]`` are set when
     some physical / virtual answer is :data:`ANSWER_ASK`."""
-    dist, code, need = s.dist, s.code, s.need
+    code, dist, need = s.code, s.dist, s.need
     need[0] = False
     need[1] = False
     for b in range(sel.shape[0]):
@@ -545,12 +567,13 @@ def classify(sel, s, c, reference):
 def resolve(sel, s):
     """The contacts of the slots with ``sel[b]``: the certain answers of ``s.code``, pymunk's
     (``s.pymunk``, written by the caller after stepping the space) where it said ASK."""
+    code, contact, pymunk = s.code, s.contact, s.pymunk
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
         for i in range(N_CONTACTS):
-            a = s.code[b, i]
-            s.contact[b, i] = s.pymunk[b, i] if a == ANSWER_ASK else a == ANSWER_YES
+            a = code[b, i]
+            contact[b, i] = pymunk[b, i] if a == ANSWER_ASK else a == ANSWER_YES
 
 
 @njit(cache=True)
@@ -580,25 +603,23 @@ def nearest_solid(px, py, segs, ring_xy, e):
 
 
 @njit(cache=True)
-def trigger_fires(b, s, e, corner_normal):
-    """The reset trigger's rule once slot b's buffer touches physical geometry (environment ``e``,
-    docs/model.md#facing): the nearest object (:func:`nearest_solid`) moves (a moving obstacle or
-    another user), or the user heads into its nearest edge (heading·n < 0, n its facing normal)."""
-    x = s.phys[b, 0]
-    y = s.phys[b, 1]
-    segs = e.segs[b]
-    obj, i, _ = nearest_solid(x, y, segs, e.ring_xy[b], e)
+def trigger_fires(x, y, heading, segs, ring_xy, e, corner_normal):
+    """The reset trigger's rule once the buffer of a user at (x, y) heading ``heading`` touches
+    physical geometry (environment ``e``, one slot's ``segs`` and ``ring_xy``;
+    docs/model.md#facing): the nearest object (:func:`nearest_solid`) moves (a moving obstacle
+    or another user), or the user heads into its nearest edge (heading·n < 0, n its facing
+    normal)."""
+    obj, i, _ = nearest_solid(x, y, segs, ring_xy, e)
     if obj < 0:
         return False
     if e.obj_kind[obj] >= _MOVING:  # a moving obstacle or another user
         return True
     nx, ny = facing_normal(x, y, segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3], corner_normal)
-    heading = s.phys[b, 2]
     return math.cos(heading) * nx + math.sin(heading) * ny < 0.0
 
 
 @njit(cache=True)
-def undo_frame(s, pm, c):
+def undo_frame(s, pm, c, tracked):
     """After the physics step, part one: undo or consume (docs/model.md#contact).
 
     * Undo (poses restored, entry kept, a reset flagged; ``s.bad[b]``). ``c.body`` (the default
@@ -611,27 +632,31 @@ def undo_frame(s, pm, c):
       never undo a step.
     * Otherwise the entry is consumed, the distances walked grow, and ``stall[b]`` (resets since
       the user last advanced along the path, a watchdog) restarts.
-    * With a tracking driver (``c.tracked``) nobody can be put back: a step that would be undone
+    * With a tracking driver (``tracked``, True or None) nobody can be put back: a step that would be undone
       counts in ``undone`` and flags a reset, and the tracked pose stands.
     """
-    phys, old_phys = s.phys, s.old_phys
-    for b in range(s.live.shape[0]):
-        s.bad[b] = False
-        if not s.live[b]:
+    old_phys, phys, geo = s.old_phys, s.phys, pm.geo
+    pm_ring_xy, pm_segs, s_bad, contact, cursor = pm.ring_xy, pm.segs, s.bad, s.contact, s.cursor
+    dist, entry, flag, frames, from_path, live = s.dist, s.entry, s.flag, s.frames, s.from_path, s.live
+    old_virt, pdist, prev, q_pos, stall = s.old_virt, s.pdist, s.prev, s.q_pos, s.stall
+    undone, vdist, virt = s.undone, s.vdist, s.virt
+    for b in range(live.shape[0]):
+        s_bad[b] = False
+        if not live[b]:
             continue
         px = phys[b, 0]
         py = phys[b, 1]
         ox = old_phys[b, 0]
         oy = old_phys[b, 1]
         moved = px != ox or py != oy
-        segs = pm.segs[b]
+        segs = pm_segs[b]
         if c.body:
-            bad = s.contact[b, C_BODY_STATIC]
+            bad = contact[b, C_BODY_STATIC]
             # the centre can have crossed an edge only if that edge is within the step's length
-            n_cross = pm.n_static_segs if moved and math.hypot(px - ox, py - oy) >= s.dist[
+            n_cross = geo.n_static_segs if moved and math.hypot(px - ox, py - oy) >= dist[
                 b, D_STATIC] else 0
         else:
-            bad = not is_legal(px, py, pm.ring_xy[b], pm.ring_off, c.solid_rings)
+            bad = not is_legal(px, py, pm_ring_xy[b], geo.ring_off, c.solid_rings)
             n_cross = c.solid_segs if moved else 0
         if not bad:
             for i in range(n_cross):
@@ -639,35 +664,34 @@ def undo_frame(s, pm, c):
                                       segs[i, 3]):
                     bad = True
                     break
-        tracked = c.tracked is not None and c.tracked  # pruned at compile time when None
-        if bad and not tracked:
+        if bad and (tracked is None or not tracked):  # pruned at compile time when None
             for i in range(3):
                 phys[b, i] = old_phys[b, i]
-                s.virt[b, i] = s.old_virt[b, i]
-            s.flag[b] = True
-            s.undone[b] += 1
-            s.bad[b] = True
-        elif tracked:
+                virt[b, i] = old_virt[b, i]
+            flag[b] = True
+            undone[b] += 1
+            s_bad[b] = True
+        elif tracked is not None and tracked:
             if bad:
-                s.flag[b] = True
-                s.undone[b] += 1
+                flag[b] = True
+                undone[b] += 1
             else:
-                s.stall[b] = 0
-            s.vdist[b] += math.hypot(s.virt[b, 0] - s.old_virt[b, 0],
-                                     s.virt[b, 1] - s.old_virt[b, 1])
-            s.pdist[b] += math.hypot(px - ox, py - oy)
+                stall[b] = 0
+            vdist[b] += math.hypot(virt[b, 0] - old_virt[b, 0],
+                                     virt[b, 1] - old_virt[b, 1])
+            pdist[b] += math.hypot(px - ox, py - oy)
         else:
-            if s.from_path[b]:
-                s.cursor[b] += 1
-                s.stall[b] = 0
-                s.vdist[b] += math.hypot(s.entry[b, 0] - s.prev[b, 0],
-                                         s.entry[b, 1] - s.prev[b, 1])
+            if from_path[b]:
+                cursor[b] += 1
+                stall[b] = 0
+                vdist[b] += math.hypot(entry[b, 0] - prev[b, 0],
+                                         entry[b, 1] - prev[b, 1])
             else:
-                s.q_pos[b] += 1
-            s.pdist[b] += math.hypot(px - ox, py - oy)
+                q_pos[b] += 1
+            pdist[b] += math.hypot(px - ox, py - oy)
             for i in range(3):
-                s.prev[b, i] = s.entry[b, i]
-        s.frames[b] += 1
+                prev[b, i] = entry[b, i]
+        frames[b] += 1
 
 
 @njit(cache=True)
@@ -675,7 +699,7 @@ def affected_groups(s, users):
     """``s.affected[b]``: a slot of a trial (its ``users`` consecutive slots) in which some
     user's step was undone this frame; their end-of-frame state differs from the stepped one, so
     their contacts are asked again there. True if any slot is."""
-    live, bad, affected = s.live, s.bad, s.affected
+    affected, bad, live = s.affected, s.bad, s.live
     anyone = False
     for g in range(0, live.shape[0], users):
         hit = False
@@ -709,37 +733,44 @@ def end_frame(s, pm, c):
       armed, :func:`trigger_fires` flags a reset for the next frame.
     * ``done[b]`` when the path and the reset queue are exhausted.
     """
-    contact = s.contact
-    for b in range(s.live.shape[0]):
-        s.start[b] = False
-        s.done[b] = False
-        if not s.live[b]:
+    contact, geo = s.contact, pm.geo
+    pm_ring_xy, pm_segs, clear_now, colliding = pm.ring_xy, pm.segs, s.clear_now, s.colliding
+    collision_frames, collisions, cursor, dist = s.collision_frames, s.collisions, s.cursor, s.dist
+    done, flag, live, mode, n_entries, phys = s.done, s.flag, s.live, s.mode, s.n_entries, s.phys
+    post_dyn, q_len, q_pos, reset_frames, start = s.post_dyn, s.q_len, s.q_pos, s.reset_frames, s.start
+    vcontacts = s.vcontacts
+    for b in range(live.shape[0]):
+        start[b] = False
+        done[b] = False
+        if not live[b]:
             continue
-        s.clear_now[b] = max(0.0, min(s.dist[b, D_STATIC], s.dist[b, D_MOVING]))
+        clear_now[b] = max(0.0, min(dist[b, D_STATIC], dist[b, D_MOVING]))
         hit = contact[b, C_BODY_STATIC] or contact[b, C_BODY_MOVING]
         if hit:
-            s.collision_frames[b] += 1
-            if not s.colliding[b]:
-                s.collisions[b] += 1
-        s.colliding[b] = hit
+            collision_frames[b] += 1
+            if not colliding[b]:
+                collisions[b] += 1
+        colliding[b] = hit
         if contact[b, C_VIRTUAL_BODY]:
-            s.vcontacts[b] += 1
-        if s.flag[b] and s.mode[b] != MODE_RESET:
-            s.start[b] = True
-            s.flag[b] = False
-        elif contact[b, C_BUFFER] and trigger_armed(s.mode[b], s.post_dyn[b], s.flag[b]) and \
-                trigger_fires(b, s, pm, c.corner_normal):
-            s.flag[b] = True
-        if s.mode[b] == MODE_RESET:
-            s.reset_frames[b] += 1
-        s.done[b] = (not s.start[b] and s.q_pos[b] >= s.q_len[b]
-                     and s.cursor[b] >= s.n_entries[b])
+            vcontacts[b] += 1
+        if flag[b] and mode[b] != MODE_RESET:
+            start[b] = True
+            flag[b] = False
+        elif contact[b, C_BUFFER] and trigger_armed(mode[b], post_dyn[b], flag[b]) and \
+                trigger_fires(phys[b, 0], phys[b, 1], phys[b, 2], pm_segs[b],
+                              pm_ring_xy[b], geo, c.corner_normal):
+            flag[b] = True
+        if mode[b] == MODE_RESET:
+            reset_frames[b] += 1
+        done[b] = (not start[b] and q_pos[b] >= q_len[b]
+                     and cursor[b] >= n_entries[b])
 
 
 @njit(cache=True)
-def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
+def start_resets(slots, directions, dyn_nearest, t, r, authors):
     """Begin the resets of ``slots`` toward ``directions`` (len, 2) (docs/model.md#reset-execution);
-    ``dyn_nearest[i]``: the nearest object at the reset's start moves.
+    ``dyn_nearest[i]``: the nearest object at the reset's start moves; ``t`` the
+    :class:`~walker.simulation.state.ResetArrays`.
 
     The virtual world turns 360° at the turn speed (``r.n_turn`` entries plus the final one
     that the controller redirects), in the same direction as the physical turn, which goes the long
@@ -759,8 +790,9 @@ def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
     (``reset_turn`` per reset frame, in ``ceil(|a|/δ)`` frames), and every queued entry is the
     frozen virtual pose.
 
-    With ``r.authors`` the turn is computed as the authors' ``resetter::reorient_to_target`` does,
-    in float32 (``simulation.arithmetic: authors``, docs/model.md#arithmetic): the angle to
+    With ``authors`` (``r.authors``, True or None) the turn is computed as the authors'
+    ``resetter::reorient_to_target`` does, in float32 (``simulation.arithmetic: authors``,
+    docs/model.md#arithmetic): the angle to
     ``normalize((p + d) − p)``, the complement and the gain in float32, and the queued headings
     accumulated from ``fmod(θ_entry, 2π)`` (of the last consumed entry, ``prev``) with
     ``clamp_rotation`` in float32, ``r.authors_turn_step`` (float32 ``angle_per_dt``) per frame.
@@ -769,7 +801,11 @@ def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
     ``turn_left[b]`` gets the physical turn's size and direction (±1): the turn a person with a
     tracking driver is asked to make (docs/drivers.md).
     """
-    phys, virt, queue = s.phys, s.virt, s.queue
+    phys, queue, virt = t.phys, t.queue, t.virt
+    pm_cool, pm_pause, mode, post_dyn, prev = t.pm_cool, t.pm_pause, t.mode, t.post_dyn, t.prev
+    q_len, q_pos, reset_frames, reset_gain = t.q_len, t.q_pos, t.reset_frames, t.reset_gain
+    reset_timer, reset_turn, resets, stall = t.reset_timer, t.reset_turn, t.resets, t.stall
+    turn_left, vm_pause = t.turn_left, t.vm_pause
     n_turn_frames, turn_step = r.n_turn, r.turn_step
     for i in range(slots.shape[0]):
         b = slots[i]
@@ -783,13 +819,13 @@ def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
             if r.antiparallel_fix and a == 0.0 and hx * dx + hy * dy < 0.0:
                 a = math.pi
             n = max(1, int(math.ceil(abs(a) / turn_step - 1e-12)))
-            s.reset_gain[b] = 0.0
-            s.reset_turn[b] = a / n
+            reset_gain[b] = 0.0
+            reset_turn[b] = a / n
             turn = a
             for j in range(n + 1):
                 queue[b, j, 2] = virt[b, 2]
-        elif r.authors is not None and r.authors:  # pruned at compile time when None
-            s.reset_turn[b] = 0.0
+        elif authors is not None and authors:  # pruned at compile time when None
+            reset_turn[b] = 0.0
             px = np.float32(phys[b, 0])
             py = np.float32(phys[b, 1])
             tx = np.float32(px + np.float32(dx)) - px  # normalize(target - phys_pos), target = p + d
@@ -804,17 +840,17 @@ def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
                 a32 = np.float32(math.pi)
             sa = 1.0 if a32 > 0.0 else (-1.0 if a32 < 0.0 else 0.0)
             c32 = (TWO_PI_F32 - abs(a32)) * np.float32(-sa)
-            s.reset_gain[b] = abs(c32) / TWO_PI_F32
+            reset_gain[b] = abs(c32) / TWO_PI_F32
             turn = float(c32)
             sc = 1.0 if c32 > 0.0 else (-1.0 if c32 < 0.0 else 0.0)
             step32 = np.float32(r.authors_turn_step) * np.float32(sc) * np.float32(-1.0)
-            h32 = fmod_f32(np.float32(s.prev[b, 2]), TWO_PI_F32)
+            h32 = fmod_f32(np.float32(prev[b, 2]), TWO_PI_F32)
             queue[b, n, 2] = h32
             for k in range(1, n + 1):
                 h32 = clamp_rotation_f32(h32 + step32, TWO_PI_F32)
                 queue[b, n - k, 2] = h32
         else:
-            s.reset_turn[b] = 0.0
+            reset_turn[b] = 0.0
             hx = math.cos(phys[b, 2])
             hy = math.sin(phys[b, 2])
             a = signed_angle(hx, hy, dx, dy)
@@ -822,7 +858,7 @@ def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
                 a = math.pi
             sa = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
             c = -sa * (2.0 * math.pi - abs(a))
-            s.reset_gain[b] = abs(c) / (2.0 * math.pi)
+            reset_gain[b] = abs(c) / (2.0 * math.pi)
             turn = c
             sc = 1.0 if c > 0.0 else (-1.0 if c < 0.0 else 0.0)
             # h_0 = current virtual heading, h_k = h_{k-1} - sign(c)·δ; played back h_N ... h_0
@@ -835,22 +871,22 @@ def start_resets(slots, directions, dyn_nearest, s, pm, vm, r):
         for j in range(n + 1):
             queue[b, j, 0] = virt[b, 0]
             queue[b, j, 1] = virt[b, 1]
-        s.turn_left[b, 0] = abs(turn)  # what a tracked person turns (_tracked_motion)
-        s.turn_left[b, 1] = 1.0 if turn >= 0.0 else -1.0
-        s.q_pos[b] = 0
-        s.q_len[b] = n + 1
-        s.mode[b] = MODE_RESET
-        s.reset_timer[b] = n + 1 if r.exact and not r.freeze else n
-        s.resets[b] += 1
-        s.stall[b] += 1
-        s.reset_frames[b] += 1  # the start frame already counts as resetting (docs/model.md#reset-execution)
+        turn_left[b, 0] = abs(turn)  # what a tracked person turns (_tracked_motion)
+        turn_left[b, 1] = 1.0 if turn >= 0.0 else -1.0
+        q_pos[b] = 0
+        q_len[b] = n + 1
+        mode[b] = MODE_RESET
+        reset_timer[b] = n + 1 if r.exact and not r.freeze else n
+        resets[b] += 1
+        stall[b] += 1
+        reset_frames[b] += 1  # the start frame already counts as resetting (docs/model.md#reset-execution)
         if dyn_nearest[i]:
-            s.post_dyn[b] = r.post_dyn_frames
-        for k in range(vm.k):
-            vm.pause[b, k] = n + r.pause_v_extra
-        for k in range(pm.k):
-            if pm.cool[b, k] == 0:
-                pm.pause[b, k] = n + r.pause_p_extra
+            post_dyn[b] = r.post_dyn_frames
+        for k in range(vm_pause.shape[1]):
+            vm_pause[b, k] = n + r.pause_v_extra
+        for k in range(pm_pause.shape[1]):
+            if pm_cool[b, k] == 0:
+                pm_pause[b, k] = n + r.pause_p_extra
 
 
 # columns of the per-slot metric accumulator (record_metrics; walker.simulation.sim reads them)
@@ -874,27 +910,29 @@ def record_metrics(s, c):
     redirection and are left out.
     """
     acc, phys = s.acc, s.phys
-    for b in range(s.live.shape[0]):
-        if not s.live[b]:
+    bad, clear_now, decide, delta, g_curv = s.bad, s.clear_now, s.decide, s.delta, s.g_curv
+    g_rot, g_trans, live = s.g_rot, s.g_trans, s.live
+    for b in range(live.shape[0]):
+        if not live[b]:
             continue
-        acc[b, M_SUM_CLEAR] += s.clear_now[b]
+        acc[b, M_SUM_CLEAR] += clear_now[b]
         centre = math.hypot(phys[b, 0] - c.cx, phys[b, 1] - c.cy)
         acc[b, M_SUM_CENTRE] += centre
         acc[b, M_MAX_CENTRE] = max(acc[b, M_MAX_CENTRE], centre)
-        if not s.decide[b] or s.bad[b]:
+        if not decide[b] or bad[b]:
             continue
-        dth = s.delta[b, 2]
-        dpos = math.hypot(s.delta[b, 0], s.delta[b, 1])
+        dth = delta[b, 2]
+        dpos = math.hypot(delta[b, 0], delta[b, 1])
         if dth != 0.0:
-            g = s.g_rot[b]
+            g = g_rot[b]
             acc[b, M_ROT_RAD] += abs(g - 1.0) * abs(dth)
             acc[b, M_N_TURN] += 1.0
             acc[b, M_SUM_GR] += g
             acc[b, M_MIN_GR] = min(acc[b, M_MIN_GR], g)
             acc[b, M_MAX_GR] = max(acc[b, M_MAX_GR], g)
         elif dpos != 0.0:
-            g = s.g_trans[b]
-            k = s.g_curv[b]
+            g = g_trans[b]
+            k = g_curv[b]
             acc[b, M_TRANS_M] += abs(g - 1.0) * dpos
             acc[b, M_CURV_RAD] += abs(k) * c.dt
             acc[b, M_N_WALK] += 1.0
@@ -911,9 +949,11 @@ def hold_path_synced(back, s, vm):
     """Put the path-synchronised (SYNC_PATH) obstacles of the slots with ``back[b]`` (an undone
     step) where their tracks say after the consumed entries, and their polygons with them
     (docs/model.md#orca)."""
+    cursor, vm_centres, vm_sync, vm_track_len = s.cursor, vm.centres, vm.sync, vm.track_len
+    vm_tracks = vm.tracks
     any_synced = False
     for k in range(vm.k):
-        if vm.sync[k] == SYNC_PATH:
+        if vm_sync[k] == SYNC_PATH:
             any_synced = True
     if not any_synced:
         return
@@ -921,9 +961,9 @@ def hold_path_synced(back, s, vm):
         if not back[b]:
             continue
         for k in range(vm.k):
-            if vm.sync[k] != SYNC_PATH:
+            if vm_sync[k] != SYNC_PATH:
                 continue
-            j = min(s.cursor[b], vm.track_len[b, k] - 1)
-            vm.centres[b, k, 0] = vm.tracks[b, k, j, 0]
-            vm.centres[b, k, 1] = vm.tracks[b, k, j, 1]
+            j = min(cursor[b], vm_track_len[b, k] - 1)
+            vm_centres[b, k, 0] = vm_tracks[b, k, j, 0]
+            vm_centres[b, k, 1] = vm_tracks[b, k, j, 1]
     place_moving(back, vm)

@@ -100,7 +100,7 @@ def _begin(s, pm, vm, c):
     """A frame up to the decision: entries, moving obstacles."""
     for b in range(s.live.shape[0]):
         s.first[b] = s.frames[b] == 0
-    prepare_frame(s, c)
+    prepare_frame(s, c, c.authors, c.tracked)
     if pm.k:
         advance_moving(s, pm, c)
         place_moving(s.live, pm)
@@ -112,7 +112,7 @@ def _begin(s, pm, vm, c):
 @njit(cache=True, inline="always")
 def _move(s, pm, c):
     """The poses from the gains; the other users' bodies move with them (lockstep)."""
-    apply_motion(s, c)
+    apply_motion(s, c, c.authors, c.tracked)
     if c.users > 1:
         place_users(s.live, s, pm, c, True)
 
@@ -120,8 +120,8 @@ def _move(s, pm, c):
 @njit(cache=True, inline="always")
 def _classify(s, sel, pm, vm, c, reference):
     """Measure and classify the contacts of the slots with ``sel``; True if pymunk must tell."""
-    measure(sel, s.phys, pm, s.dist, D_STATIC)
-    measure(sel, s.virt, vm, s.dist, D_VIRTUAL_STATIC)
+    measure(sel, s.phys, pm, s.dist, D_STATIC, pm.use_index)
+    measure(sel, s.virt, vm, s.dist, D_VIRTUAL_STATIC, vm.use_index)
     classify(sel, s, c, reference)
     return s.need[0] or s.need[1]
 
@@ -130,7 +130,7 @@ def _classify(s, sel, pm, vm, c, reference):
 def _undo(s, pm, vm, c):
     """A frame after its contacts: undo or consume, then the users and obstacles an undo put
     back; True if some slot's end state must be asked anew (:func:`affected_groups`)."""
-    undo_frame(s, pm, c)
+    undo_frame(s, pm, c, c.tracked)
     if c.users > 1:  # an undone step puts a user back: so does their body for the others
         place_users(s.live, s, pm, c, False)
     if not affected_groups(s, c.users):

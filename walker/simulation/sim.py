@@ -51,7 +51,14 @@ from walker.simulation.compiling import compile_seconds
 from walker.simulation.drivers import Driver, SimulatedWalker
 from walker.simulation.physics import BatchSpace, Contacts, Role
 from walker.simulation.results import METRIC_FIELDS, RESULT_FIELDS, TrialResult
-from walker.simulation.state import EnvArrays, FrameConstants, ResetConstants, SlotArrays
+from walker.simulation.state import (
+    EnvArrays,
+    EnvGeometry,
+    FrameConstants,
+    ResetArrays,
+    ResetConstants,
+    SlotArrays,
+)
 from walker.types import ContactEvent, Pose, ResetEvent, SimulationRules
 from walker.world import Environment, ObjectKind, World
 
@@ -163,10 +170,11 @@ class _Moving:
             centres=self.centres, old_centres=self.old_centres, released=self.released,
             radii=np.ascontiguousarray(env.moving_radii, dtype=np.float64),
             sides=np.ascontiguousarray(env.moving_sides, dtype=np.int64), segs=self.segs,
-            ring_xy=self.ring_xy, ring_off=env.ring_off, seg_obj=env.seg_obj,
-            obj_kind=env.obj_kind, n_segs=int(env.n_segs), n_rings=int(env.n_rings),
-            n_static_segs=int(env.n_static_segs), n_static_rings=int(env.n_static_rings),
-            ring_static=int(env.ring_off[env.n_static_rings]), use_index=index.use,
+            ring_xy=self.ring_xy, geo=EnvGeometry(
+                ring_off=env.ring_off, seg_obj=env.seg_obj, obj_kind=env.obj_kind,
+                n_segs=int(env.n_segs), n_rings=int(env.n_rings),
+                n_static_segs=int(env.n_static_segs), n_static_rings=int(env.n_static_rings),
+                ring_static=int(env.ring_off[env.n_static_rings])), use_index=index.use,
             ix=index.arrays, h=np.zeros(16))
         """The environment as the loop's kernels take it (:class:`walker.simulation.state.EnvArrays`):
         the same arrays; ``use_index`` only for the virtual world (the physical one is small)."""
@@ -399,6 +407,9 @@ class BatchSimulation:
             cy=float(self._center[1]), park_x=float(self.park[0]), park_y=float(self.park[1]),
             first_body=int(self.first_body), users=int(self.users),
             solid_segs=int(self._solid_segs), solid_rings=int(self._solid_rings))
+        self._reset_arrays = ResetArrays(
+            **{f: getattr(self, f) for f in ResetArrays._fields if f[:3] not in ("pm_", "vm_")},
+            pm_pause=self.pm.pause, pm_cool=self.pm.cool, vm_pause=self.vm.pause)
         self.r = ResetConstants(
             n_turn=int(self.n_turn), turn_step=float(user.turn_step_rad),
             antiparallel_fix=bool(self.options.antiparallel_fix), freeze=bool(self._freeze),
@@ -755,7 +766,7 @@ class BatchSimulation:
         dyn = np.zeros(len(slots), dtype=np.bool_)
         for i, b in enumerate(slots):
             obj, _, _ = K.nearest_solid(self.phys[b, 0], self.phys[b, 1], self.pm.segs[b],
-                                        self.pm.ring_xy[b], self.pm.arrays)
+                                        self.pm.ring_xy[b], self.pm.arrays.geo)
             kind = env.obj_kind[obj]
             dyn[i] = kind >= ObjectKind.MOVING  # a moving obstacle or another user
             self.by_cause[b, _CAUSE[int(kind)]] += 1
@@ -766,7 +777,7 @@ class BatchSimulation:
                     trigger=int(obj),
                     direction_rad=math.atan2(dirs[i, 1], dirs[i, 0]),
                     escaped=bool(self.escaped[b] > escaped_before[i])))
-        K.start_resets(slots, dirs, dyn, self.s, self.pm.arrays, self.vm.arrays, self.r)
+        K.start_resets(slots, dirs, dyn, self._reset_arrays, self.r, self.r.authors)
 
     def _chain_repeats(self, slots: np.ndarray, dirs: np.ndarray,
                        moved: np.ndarray) -> np.ndarray:

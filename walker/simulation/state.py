@@ -3,7 +3,8 @@
 Every kernel of :mod:`walker.simulation.frame` and the loop of :mod:`walker.simulation.loop` take
 these instead of their arrays one by one: :class:`SlotArrays`, the batch's per-slot state (the
 attributes of :class:`walker.simulation.sim.BatchSimulation` of the same names, the same arrays);
-:class:`EnvArrays`, one environment's geometry and moving obstacles; :class:`FrameConstants`, the
+:class:`EnvArrays`, one environment's geometry and moving obstacles (its layout
+:class:`EnvGeometry`, kept apart so that the queries of one slot take only it); :class:`FrameConstants`, the
 rules and the user; :class:`ResetConstants`, how a reset is executed. They are plain
 ``NamedTuple`` s so that numba passes them as structs (a field access costs nothing).
 """
@@ -16,7 +17,7 @@ import numpy as np
 
 from walker.geometry.visindex import IndexArrays
 
-__all__ = ["SlotArrays", "EnvArrays", "FrameConstants", "ResetConstants"]
+__all__ = ["SlotArrays", "ResetArrays", "EnvGeometry", "EnvArrays", "FrameConstants", "ResetConstants"]
 
 
 class SlotArrays(NamedTuple):
@@ -103,6 +104,46 @@ class SlotArrays(NamedTuple):
     """(1,) int64: where a paused frame resumes (``walker.simulation.loop.PHASE_*``)."""
 
 
+class ResetArrays(NamedTuple):
+    """What a reset's start reads and writes (:func:`walker.simulation.frame.start_resets`): the
+    same arrays as :class:`SlotArrays`' and the environments' fields of these names (``pm_*`` the
+    physical moving obstacles', ``vm_pause`` the virtual ones'). Called from Python once per
+    frame with resets, it is kept narrow: numba types every array of its arguments per call."""
+
+    phys: np.ndarray
+    virt: np.ndarray
+    prev: np.ndarray
+    queue: np.ndarray
+    q_pos: np.ndarray
+    q_len: np.ndarray
+    mode: np.ndarray
+    reset_timer: np.ndarray
+    reset_gain: np.ndarray
+    reset_turn: np.ndarray
+    turn_left: np.ndarray
+    resets: np.ndarray
+    reset_frames: np.ndarray
+    stall: np.ndarray
+    post_dyn: np.ndarray
+    pm_pause: np.ndarray
+    pm_cool: np.ndarray
+    vm_pause: np.ndarray
+
+
+class EnvGeometry(NamedTuple):
+    """An environment's layout: which edges and rings are whose (the same for every slot)."""
+
+    ring_off: np.ndarray
+    seg_obj: np.ndarray
+    obj_kind: np.ndarray
+    n_segs: int
+    n_rings: int
+    n_static_segs: int
+    n_static_rings: int
+    ring_static: int
+    """Ring vertices of the static geometry (where the moving polygons' vertices start)."""
+
+
 class EnvArrays(NamedTuple):
     """One environment for all slots: its geometry and its moving obstacles' state."""
 
@@ -126,15 +167,7 @@ class EnvArrays(NamedTuple):
     segs: np.ndarray
     """(B, M, 4): each slot's edges, the static ones first, then the moving polygons'."""
     ring_xy: np.ndarray
-    ring_off: np.ndarray
-    seg_obj: np.ndarray
-    obj_kind: np.ndarray
-    n_segs: int
-    n_rings: int
-    n_static_segs: int
-    n_static_rings: int
-    ring_static: int
-    """Ring vertices of the static geometry (where the moving polygons' vertices start)."""
+    geo: EnvGeometry
     use_index: bool | None
     """True: the static clearance through the visibility index (a big world:
     docs/visindex.md#engine); None: the sweeps (the index's kernels are then not compiled)."""
