@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -46,6 +47,8 @@ __all__ = [
     "visibility_kernel",
     "visibility_kernel_ws",
     "visibility_workspace",
+    "sweep_kernel",
+    "SweepSubset",
     "max_vertices",
     "visibility_polygon",
     "slices_kernel",
@@ -161,7 +164,7 @@ def _crossing_pairs(segs, n_static, nf, fidx, x0, x1, y0, y1, order, keys) -> in
 
     Sweep and prune: the boxes sorted by their left side, each is compared with those that start
     before it ends, so disjoint obstacles cost no pair test (segments ``fidx[:nf]``, scratch rows
-    ``x0 … order`` of length ``nf``)."""
+    ``x0 … order`` of length ``nf``); -1 if ``keys`` cannot hold them all."""
     for f in range(nf):
         i = fidx[f]
         x0[f], x1[f] = min(segs[i, 0], segs[i, 2]), max(segs[i, 0], segs[i, 2])
@@ -187,6 +190,8 @@ def _crossing_pairs(segs, n_static, nf, fidx, x0, x1, y0, y1, order, keys) -> in
             else:
                 continue  # static segments do not cross each other
             if _properly_cross(segs, fidx[f], fidx[h]):
+                if nk == keys.shape[0]:
+                    return -1
                 keys[nk] = f * nf + h
                 nk += 1
     for r in range(1, nk):  # crossings are few: insertion sort
@@ -229,13 +234,139 @@ def visibility_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: 
                                 np.empty((13, p), dtype=np.int64))
 
 
+class SweepSubset(NamedTuple):
+    """The part of the static edges a sweep walks (:func:`sweep_kernel`), for callers that know
+    which static edges can matter (the candidates of :mod:`walker.geometry.visindex`).
+
+    ``edges``: static edges of ``segs`` (each at most once, in any order); the moving edges
+    ``segs[n_static:n]`` are always walked too. The winding number just beside p is ``wind`` (that
+    of the static rings not listed) plus the crossing test over the static rings ``rings``
+    (ring ``r`` is ``segs[ring_off[r]:ring_off[r + 1]]``) and the moving edges.
+    """
+
+    edges: np.ndarray
+    wind: int
+    rings: np.ndarray
+    ring_off: np.ndarray
+
+
 @njit(cache=True)
 def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_static: int,
                          out: np.ndarray, fw: np.ndarray, iw: np.ndarray) -> int:
     """:func:`visibility_kernel` with caller-owned scratch from :func:`visibility_workspace`."""
-    P = min(fw.shape[1], iw.shape[1])
-    if fw.shape[0] < 15 or iw.shape[0] < 13 or P < 2 * n + 1:
+    if fw.shape[0] < 15 or iw.shape[0] < 13 or min(fw.shape[1], iw.shape[1]) < 2 * n + 1:
         raise ValueError("workspace too small: use visibility_workspace(n, n_static)")
+    return sweep_kernel(px, py, segs, n, n_static, out, fw, iw, None)
+
+
+@njit(cache=True, inline="always")
+def _workspace_too_small(sub) -> None:
+    if sub is None:
+        raise ValueError("workspace too small: use visibility_workspace(n, n_static)")
+    raise ValueError("workspace too small: use index_workspace(index, n, n_static)")
+
+
+@njit(cache=True)
+def _wind_seg(px, py, ddx, ddy, segs, i) -> int:
+    # segment i's step of the winding number along p + t d, t > 0: half-open side test, so shared
+    # ring vertices count once
+    ax, ay, bx, by = segs[i, 0] - px, segs[i, 1] - py, segs[i, 2] - px, segs[i, 3] - py
+    sa = ddx * ay - ddy * ax > 0.0
+    sb = ddx * by - ddy * bx > 0.0
+    if sa != sb:
+        c = ax * by - ay * bx
+        if c > 0.0 and sb:
+            return 1
+        if c < 0.0 and sa:
+            return -1
+    return 0
+
+
+@njit(cache=True)
+def _before(key, rank, a, b) -> bool:
+    # (written with ifs: numba compiles a returned `x or y` expression into slow code)
+    ka = key[a]
+    kb = key[b]
+    if ka < kb:
+        return True
+    if ka > kb:
+        return False
+    return rank[a] < rank[b]
+
+
+@njit(cache=True)
+def _sort_points(order, cnt, m, key, rank) -> None:
+    """``order[:m]`` = the points sorted by (pseudo-angle, rank), without allocation.
+
+    A stable counting sort into ``m`` buckets of equal pseudo-angle width (``cnt`` needs m + 1
+    slots), then an insertion pass by (key, rank) that only reorders within buckets: expected
+    O(m); the result is the unique (key, rank) order whatever the input order.
+    """
+    if m <= 16:
+        for r in range(m):
+            order[r] = r
+    else:
+        scale = m / 4.0
+        for b in range(m + 1):
+            cnt[b] = 0
+        for r in range(m):
+            b = min(int(key[r] * scale), m - 1)
+            cnt[b + 1] += 1
+        for b in range(m):
+            cnt[b + 1] += cnt[b]
+        for r in range(m):
+            b = min(int(key[r] * scale), m - 1)
+            order[cnt[b]] = r
+            cnt[b] += 1
+    for r in range(1, m):
+        j = order[r]
+        s = r - 1
+        while s >= 0 and _before(key, rank, j, order[s]):
+            order[s + 1] = order[s]
+            s -= 1
+        order[s + 1] = j
+
+
+@njit(cache=True, inline="always")
+def _emit_vertex(out: np.ndarray, cnt: int, x: float, y: float) -> int:
+    """Appends ``(x, y)`` to the ring ``out[:cnt]`` unless it repeats the last vertex; the new
+    count, which goes on growing past ``out``'s capacity (nothing is written there)."""
+    cap = out.shape[0]
+    if cnt > 0 and cnt <= cap and out[cnt - 1, 0] == x and out[cnt - 1, 1] == y:
+        return cnt
+    if cnt < cap:
+        out[cnt, 0], out[cnt, 1] = x, y
+    return cnt + 1
+
+
+@njit(cache=True, inline="always")
+def _ring_count(out: np.ndarray, cnt: int) -> int:
+    """The kernels' return value for ``cnt`` emitted vertices: ``-cnt`` if they did not fit in
+    ``out``, else ``cnt`` less a last vertex that repeats the first (the ring is not closed)."""
+    if cnt > out.shape[0]:
+        return -cnt
+    if cnt > 1 and out[0, 0] == out[cnt - 1, 0] and out[0, 1] == out[cnt - 1, 1]:
+        return cnt - 1
+    return cnt
+
+
+@njit(cache=True)
+def sweep_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: int, out: np.ndarray,
+                 fw: np.ndarray, iw: np.ndarray, sub: SweepSubset | None) -> int:
+    """The angular sweep of the module notes over ``segs[:n]`` (``sub`` None: the contract of
+    :func:`visibility_kernel_ws`), or over ``sub.edges`` and the moving edges (:class:`SweepSubset`).
+
+    The workspace must hold ``2 n + 1`` points (the caller checks); with ``sub`` it has a 14th
+    integer row, the rank each point would have in the full sweep (``2 i`` and ``2 i + 1`` for the
+    points of edge ``i`` in the order the full sweep adds them, ``2 n + i n + j`` for the crossing
+    of edges ``i`` and ``j``). Points of equal pseudo-angle are then ordered by rank and equal
+    distances pick the lower edge index, so that a subset holding every edge that can be seen
+    gives the full sweep's order, intervals and ring; the directions that aim each interval's
+    probe ray are normalised with ``sqrt`` rather than ``hypot`` there (they never become an
+    output value). Compiled separately for ``sub`` None and a subset (the branches on it are
+    pruned at compile time).
+    """
+    P = min(fw.shape[1], iw.shape[1])
     # per point: absolute / relative position, pseudo-angle; per group: unit direction, interval
     # direction, nearest distance; per facing segment: relative start, edge vector, a x b
     qx, qy, rx, ry, key, ux, uy, dx, dy, best = (fw[0], fw[1], fw[2], fw[3], fw[4], fw[5],
@@ -247,7 +378,13 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
     # 1. classify segments; collect critical points (absolute and observer-relative)
     m = 0
     nf = 0
-    for i in range(n):
+    nc = n if sub is None else sub.edges.shape[0]
+    nm = 0 if sub is None or n <= n_static else n - n_static  # moving edges after the subset
+    for q in range(nc + nm):
+        if sub is None:
+            i = q
+        else:
+            i = sub.edges[q] if q < nc else n_static + q - nc
         x0, y0, x1, y1 = segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3]
         ax, ay, bx, by = x0 - px, y0 - py, x1 - px, y1 - py
         if ax == bx and ay == by:
@@ -256,6 +393,8 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
         if c > 0.0:  # faces p: free side towards p, sweeps counter-clockwise from a to b
             fidx[nf] = i
             sax[nf], say[nf], sex[nf], sey[nf], snum[nf] = ax, ay, bx - ax, by - ay, c
+            if sub is not None:
+                iw[13, m], iw[13, m + 1] = 2 * i, 2 * i + 1
             m = _add_point(fw, iw, m, x0, y0, px, py, nf, 0, 0)
             m = _add_point(fw, iw, m, x1, y1, px, py, nf, 1, 0)
             nf += 1
@@ -264,14 +403,20 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
             # spoke towards b: crossing it counter-clockwise enters the segment's left (+1);
             # towards a: enters its right (-1). Radial segments off p only guard directions.
             if bx != 0.0 or by != 0.0:
+                if sub is not None:
+                    iw[13, m] = 2 * i
                 m = _add_point(fw, iw, m, x1, y1, px, py, -1, -1, 1 if on else 0)
             if ax != 0.0 or ay != 0.0:
+                if sub is not None:
+                    iw[13, m] = 2 * i + 1
                 m = _add_point(fw, iw, m, x0, y0, px, py, -1, -1, -1 if on else 0)
     # proper crossings of facing segments where at least one is a moving obstacle edge, added in
     # the order (f, h) of a loop over every pair f > h; only pairs whose bounding boxes overlap can
     # cross, found by sweeping the boxes along x (the scratch rows are not in use yet)
     if n > n_static and nf > 1:
         nk = _crossing_pairs(segs, n_static, nf, fidx, fw[5], fw[6], fw[7], fw[8], iw[3], iw[4])
+        if nk < 0:
+            _workspace_too_small(sub)
         keys = iw[4]
         for q in range(nk):
             f = keys[q] // nf
@@ -285,15 +430,20 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
             if x == px and y == py:
                 continue
             if m + 1 >= P:
-                raise ValueError("workspace too small: use visibility_workspace(n, n_static)")
+                _workspace_too_small(sub)
+            if sub is not None:
+                iw[13, m] = 2 * n + fidx[f] * n + j
             m = _add_point(fw, iw, m, x, y, px, py, -2 - f, h, 0)  # remembers both segments
     if m == 0:
         return 0
 
-    # 2. sort by pseudo-angle; group directions closer than _DIR_EPS (cyclically)
+    # 2. sort by pseudo-angle (and rank); group directions closer than _DIR_EPS (cyclically)
     for r in range(m):
         key[r] = _pseudo_angle(rx[r], ry[r])
-    _order_by(key, m, order)
+    if sub is None:
+        _order_by(key, m, order)
+    else:
+        _sort_points(order, free, m, key, iw[13])  # free: scratch here
     start = 0
     if key[order[0]] + 4.0 - key[order[m - 1]] <= _DIR_EPS:  # a group straddles angle 0
         start = m - 1
@@ -303,7 +453,7 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
     gstart[0] = 0
     prev = -1
     for r in range(m):
-        j = order[(start + r) % m]
+        j = order[start + r if start + r < m else start + r - m]  # (no integer %: it is slow)
         rot[r] = j
         if r > 0:
             gap = key[j] - key[prev]
@@ -319,7 +469,10 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
     for g in range(G):
         gstep[g] = 0
         j = rot[gstart[g]]
-        ln = math.hypot(rx[j], ry[j])
+        if sub is None:
+            ln = math.hypot(rx[j], ry[j])
+        else:
+            ln = math.sqrt(rx[j] * rx[j] + ry[j] * ry[j])
         ux[g], uy[g] = rx[j] / ln, ry[j] / ln
     for f in range(nf):
         ga[f] = -1
@@ -352,19 +505,20 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
             widest = w
             k0 = k
     # winding number just beside p along interval k0: a free point has 1 (boundary +1, each
-    # obstacle containing it -1); half-open side test keeps shared ring vertices consistent
-    wind = 0
+    # obstacle containing it -1)
     ddx, ddy = dx[k0], dy[k0]
-    for i in range(n):
-        ax, ay, bx, by = segs[i, 0] - px, segs[i, 1] - py, segs[i, 2] - px, segs[i, 3] - py
-        sa = ddx * ay - ddy * ax > 0.0
-        sb = ddx * by - ddy * bx > 0.0
-        if sa != sb:
-            c = ax * by - ay * bx
-            if c > 0.0 and sb:
-                wind += 1
-            elif c < 0.0 and sa:
-                wind -= 1
+    if sub is None:
+        wind = 0
+        for i in range(n):
+            wind += _wind_seg(px, py, ddx, ddy, segs, i)
+    else:
+        wind = sub.wind
+        for q in range(sub.rings.shape[0]):
+            r = sub.rings[q]
+            for i in range(sub.ring_off[r], sub.ring_off[r + 1]):
+                wind += _wind_seg(px, py, ddx, ddy, segs, i)
+        for i in range(n_static, n):
+            wind += _wind_seg(px, py, ddx, ddy, segs, i)
     cum = 0
     for k in range(G):
         cum += gstep[k]
@@ -379,7 +533,8 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
     if not any_free:
         return 0
 
-    # 4. nearest facing segment per free interval, over the intervals each segment spans
+    # 4. nearest facing segment per free interval, over the intervals each segment spans; equal
+    # distances keep the lower edge index (the full sweep meets its edges in index order)
     for f in range(nf):
         k = ga[f]
         if k < 0 or k == gb[f]:
@@ -389,7 +544,11 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
                 den = dx[k] * sey[f] - dy[k] * sex[f]
                 if den > 0.0:
                     t = snum[f] / den
-                    if t < best[k]:
+                    if sub is None:
+                        nearer = t < best[k]
+                    else:
+                        nearer = t < best[k] or (t == best[k] and fidx[f] < fidx[near[k]])
+                    if nearer:
                         best[k] = t
                         near[k] = f
             k += 1
@@ -398,7 +557,6 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
 
     # 5. emit vertices where the nearest segment changes
     cnt = 0
-    cap = out.shape[0]
     for g in range(G):
         fp = near[g - 1 if g > 0 else G - 1]
         fn = near[g]
@@ -428,16 +586,8 @@ def visibility_kernel_ws(px: float, py: float, segs: np.ndarray, n: int, n_stati
                     u = (rx[j] * say[f] - ry[j] * sax[f]) / (sex[f] * ry[j] - sey[f] * rx[j])
                     u = min(max(u, 0.0), 1.0)
                     x, y = segs[i, 0] + u * sex[f], segs[i, 1] + u * sey[f]
-            if cnt > 0 and cnt <= cap and out[cnt - 1, 0] == x and out[cnt - 1, 1] == y:
-                continue
-            if cnt < cap:
-                out[cnt, 0], out[cnt, 1] = x, y
-            cnt += 1
-    if cnt > cap:
-        return -cnt
-    if cnt > 1 and out[0, 0] == out[cnt - 1, 0] and out[0, 1] == out[cnt - 1, 1]:
-        cnt -= 1
-    return cnt
+            cnt = _emit_vertex(out, cnt, x, y)
+    return _ring_count(out, cnt)
 
 
 def _as_point(point: ArrayLike) -> tuple[float, float]:

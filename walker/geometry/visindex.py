@@ -42,8 +42,9 @@ Visibility algorithm
    starting at the change of smallest pseudo-angle. Anything the reference could treat
    differently -- changes or edge endpoints within 1e-12 of one direction (its 1e-13 merging and
    snapping), a change at angle 0, a piece without exactly one facing edge -- defers to step 4.
-4. *Exact sweep over the candidates* (otherwise): the angular sweep of
-   ``visibility_kernel_ws``, step for step, over the candidates (the original edges of the
+4. *Exact sweep over the candidates* (otherwise): the reference's own angular sweep,
+   :func:`walker.geometry.visibility.sweep_kernel`, walking a
+   :class:`~walker.geometry.visibility.SweepSubset`: the candidates (the original edges of the
    recorded pieces and the edges near p's triangles) and the moving edges.
 
 Exactness. The reference picks, for every open interval of directions, the nearest *facing* edge;
@@ -104,7 +105,15 @@ from walker.geometry import (
     ray_cast,
     ray_segment_distance,
 )
-from walker.geometry.visibility import visibility_kernel_ws
+from walker.geometry.visibility import (
+    SweepSubset,
+    _emit_vertex,
+    _pseudo_angle,
+    _rel_cross,
+    _ring_count,
+    sweep_kernel,
+    visibility_kernel_ws,
+)
 from walker.types import EnvironmentSpec
 from walker.world import Environment
 
@@ -127,7 +136,6 @@ __all__ = [
     "engine_nearest_object",
 ]
 
-_DIR_EPS = 1e-13  # as walker.geometry.visibility
 _SPLITTER = 134217729.0  # 2^27 + 1 (Dekker split)
 _EPS = 2.0 ** -53
 _CCW_ERR_A = (3.0 + 16.0 * _EPS) * _EPS  # Shewchuk's orient2d error bound A
@@ -275,313 +283,6 @@ def orient_exact(ax, ay, bx, by, cx, cy, h) -> int:
 def _orient_v(px, py, vxy, u, v, h) -> int:
     # sign of (u - p) x (v - p) for vertices u, v
     return orient_exact(px, py, vxy[u, 0], vxy[u, 1], vxy[v, 0], vxy[v, 1], h)
-
-
-# --- the sweep over candidates (walker.geometry.visibility.visibility_kernel_ws, step for step) -------------
-
-
-@njit(cache=True)
-def _rel_cross(px, py, segs, i) -> float:
-    ax, ay, bx, by = segs[i, 0] - px, segs[i, 1] - py, segs[i, 2] - px, segs[i, 3] - py
-    return ax * by - ay * bx
-
-
-@njit(cache=True)
-def _pseudo_angle(x: float, y: float) -> float:
-    if y >= 0.0:
-        if x > 0.0:
-            return y / (x + y)
-        return 1.0 + (-x) / (y - x)
-    if x < 0.0:
-        return 2.0 + (-y) / (-x - y)
-    return 3.0 + x / (x - y)
-
-
-@njit(cache=True)
-def _properly_cross(segs, i, j) -> bool:
-    if (max(segs[i, 0], segs[i, 2]) < min(segs[j, 0], segs[j, 2])
-            or max(segs[j, 0], segs[j, 2]) < min(segs[i, 0], segs[i, 2])
-            or max(segs[i, 1], segs[i, 3]) < min(segs[j, 1], segs[j, 3])
-            or max(segs[j, 1], segs[j, 3]) < min(segs[i, 1], segs[i, 3])):
-        return False
-    a0, a1, a2, a3 = segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3]
-    b0, b1, b2, b3 = segs[j, 0], segs[j, 1], segs[j, 2], segs[j, 3]
-    if orientation(a0, a1, a2, a3, b0, b1) * orientation(a0, a1, a2, a3, b2, b3) >= 0:
-        return False
-    return orientation(b0, b1, b2, b3, a0, a1) * orientation(b0, b1, b2, b3, a2, a3) < 0
-
-
-@njit(cache=True)
-def _add_point(fw, iw, m, x, y, px, py, own, end, step, rank) -> int:
-    fw[0, m], fw[1, m], fw[2, m], fw[3, m] = x, y, x - px, y - py
-    iw[0, m], iw[1, m], iw[2, m] = own, end, step
-    iw[13, m] = rank
-    return m + 1
-
-
-@njit(cache=True)
-def _before(key, rank, a, b) -> bool:
-    # (written with ifs: numba compiles a returned `x or y` expression into slow code)
-    ka = key[a]
-    kb = key[b]
-    if ka < kb:
-        return True
-    if ka > kb:
-        return False
-    return rank[a] < rank[b]
-
-
-@njit(cache=True)
-def _sort_points(order, cnt, m, key, rank) -> None:
-    """``order[:m]`` = the points sorted by (pseudo-angle, rank), without allocation.
-
-    A stable counting sort into ``m`` buckets of equal pseudo-angle width (``cnt`` needs m + 1
-    slots), then an insertion pass by (key, rank) that only reorders within buckets: expected
-    O(m); the result is the unique (key, rank) order whatever the input order.
-    """
-    if m <= 16:
-        for r in range(m):
-            order[r] = r
-    else:
-        scale = m / 4.0
-        for b in range(m + 1):
-            cnt[b] = 0
-        for r in range(m):
-            b = min(int(key[r] * scale), m - 1)
-            cnt[b + 1] += 1
-        for b in range(m):
-            cnt[b + 1] += cnt[b]
-        for r in range(m):
-            b = min(int(key[r] * scale), m - 1)
-            order[cnt[b]] = r
-            cnt[b] += 1
-    for r in range(1, m):
-        j = order[r]
-        s = r - 1
-        while s >= 0 and _before(key, rank, j, order[s]):
-            order[s + 1] = order[s]
-            s -= 1
-        order[s + 1] = j
-
-
-@njit(cache=True)
-def _wind_seg(px, py, ddx, ddy, segs, i) -> int:
-    # the reference's half-open ray-crossing step for segment i along p + t d, t > 0
-    ax, ay, bx, by = segs[i, 0] - px, segs[i, 1] - py, segs[i, 2] - px, segs[i, 3] - py
-    sa = ddx * ay - ddy * ax > 0.0
-    sb = ddx * by - ddy * bx > 0.0
-    if sa != sb:
-        c = ax * by - ay * bx
-        if c > 0.0 and sb:
-            return 1
-        if c < 0.0 and sa:
-            return -1
-    return 0
-
-
-@njit(cache=True)
-def _winding(px, py, ddx, ddy, ix, t0, segs, n, n_static) -> int:
-    wind = ix.tri_wind[t0]
-    for q in range(ix.tring_off[t0], ix.tring_off[t0 + 1]):
-        r = ix.tring[q]
-        for i in range(ix.rseg_off[r], ix.rseg_off[r + 1]):
-            wind += _wind_seg(px, py, ddx, ddy, segs, i)
-    for i in range(n_static, n):
-        wind += _wind_seg(px, py, ddx, ddy, segs, i)
-    return wind
-
-
-@njit(cache=True)
-def _sweep(px, py, segs, n, n_static, cand, nc, ix, t0, out, fw, iw) -> int:
-    """Steps 1-5 of ``visibility_kernel_ws`` over ``cand[:nc]`` and the moving edges."""
-    P = min(fw.shape[1], iw.shape[1])
-    qx, qy, rx, ry, key, ux, uy, dx, dy, best = (fw[0], fw[1], fw[2], fw[3], fw[4], fw[5],
-                                                 fw[6], fw[7], fw[8], fw[9])
-    sax, say, sex, sey, snum = fw[10], fw[11], fw[12], fw[13], fw[14]
-    pown, pend, pstep, order, rot, pgrp = iw[0], iw[1], iw[2], iw[3], iw[4], iw[5]
-    gstep, near, free, gstart, fidx, ga, gb = iw[6], iw[7], iw[8], iw[9], iw[10], iw[11], iw[12]
-    rank = iw[13]
-
-    # 1. classify candidates and moving edges; critical points with the reference's ranks
-    m = 0
-    nf = 0
-    nm = n - n_static if n > n_static else 0
-    for q in range(nc + nm):
-        i = cand[q] if q < nc else n_static + q - nc
-        x0, y0, x1, y1 = segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3]
-        ax, ay, bx, by = x0 - px, y0 - py, x1 - px, y1 - py
-        if ax == bx and ay == by:
-            continue
-        if m + 2 >= P:
-            raise ValueError("workspace too small: use index_workspace(index, n, n_static)")
-        c = _rel_cross(px, py, segs, i)
-        if c > 0.0:
-            fidx[nf] = i
-            sax[nf], say[nf], sex[nf], sey[nf], snum[nf] = ax, ay, bx - ax, by - ay, c
-            m = _add_point(fw, iw, m, x0, y0, px, py, nf, 0, 0, 2 * i)
-            m = _add_point(fw, iw, m, x1, y1, px, py, nf, 1, 0, 2 * i + 1)
-            nf += 1
-        elif c == 0.0:
-            on = ax * bx + ay * by <= 0.0
-            if bx != 0.0 or by != 0.0:
-                m = _add_point(fw, iw, m, x1, y1, px, py, -1, -1, 1 if on else 0, 2 * i)
-            if ax != 0.0 or ay != 0.0:
-                m = _add_point(fw, iw, m, x0, y0, px, py, -1, -1, -1 if on else 0, 2 * i + 1)
-    for f in range(nf):
-        i = fidx[f]
-        if i < n_static:
-            continue
-        for h in range(nf):
-            j = fidx[h]
-            if j >= n_static and j >= i:  # the reference's h < f, in index order
-                continue
-            if not _properly_cross(segs, i, j):
-                continue
-            s = (sax[f] - sax[h]) * sey[f] - (say[f] - say[h]) * sex[f]
-            s /= sex[h] * sey[f] - sey[h] * sex[f]
-            x = segs[j, 0] + s * sex[h]
-            y = segs[j, 1] + s * sey[h]
-            if x == px and y == py:
-                continue
-            if m + 1 >= P:
-                raise ValueError("workspace too small: use index_workspace(index, n, n_static)")
-            m = _add_point(fw, iw, m, x, y, px, py, -2 - f, h, 0, 2 * n + i * n + j)
-    if m == 0:
-        return 0
-
-    # 2. sort by (pseudo-angle, rank); group directions closer than _DIR_EPS (cyclically)
-    for r in range(m):
-        key[r] = _pseudo_angle(rx[r], ry[r])
-    _sort_points(order, free, m, key, rank)  # free: scratch here
-    start = 0
-    if key[order[0]] + 4.0 - key[order[m - 1]] <= _DIR_EPS:
-        start = m - 1
-        while start > 0 and key[order[start]] - key[order[start - 1]] <= _DIR_EPS:
-            start -= 1
-    G = 0
-    gstart[0] = 0
-    prev = -1
-    for r in range(m):
-        j = order[start + r if start + r < m else start + r - m]  # (no integer %: it is slow)
-        rot[r] = j
-        if r > 0:
-            gap = key[j] - key[prev]
-            if gap < 0.0:
-                gap += 4.0
-            if gap > _DIR_EPS:
-                G += 1
-                gstart[G] = r
-        pgrp[j] = G
-        prev = j
-    G += 1
-    gstart[G] = m
-    for g in range(G):  # sqrt, not the reference's hypot: these only aim the probes (notes)
-        gstep[g] = 0
-        j = rot[gstart[g]]
-        ln = math.sqrt(rx[j] * rx[j] + ry[j] * ry[j])
-        ux[g], uy[g] = rx[j] / ln, ry[j] / ln
-    for f in range(nf):
-        ga[f] = -1
-    for r in range(m):
-        j = rot[r]
-        gstep[pgrp[j]] += pstep[j]
-        if pown[j] >= 0:
-            if pend[j] == 0:
-                ga[pown[j]] = pgrp[j]
-            else:
-                gb[pown[j]] = pgrp[j]
-
-    # 3. interval directions; the widest anchors the winding (near rings + far + moving)
-    k0 = 0
-    widest = -1.0
-    for k in range(G):
-        k1 = k + 1 if k + 1 < G else 0
-        ax, ay, bx, by = ux[k], uy[k], ux[k1], uy[k1]
-        dot = ax * bx + ay * by
-        crs = ax * by - ay * bx
-        if G == 1:
-            dx[k], dy[k], w = -ax, -ay, 4.0
-        elif dot >= 0.0 and crs > 0.0:
-            dx[k], dy[k], w = ax + bx, ay + by, 1.0 - dot
-        elif dot < 0.0:
-            dx[k], dy[k], w = by - ay, ax - bx, (1.0 - dot) if crs >= 0.0 else (3.0 + dot)
-        else:
-            dx[k], dy[k], w = -(ax + bx), -(ay + by), 3.0 + dot
-        if w > widest:
-            widest = w
-            k0 = k
-    wind = _winding(px, py, dx[k0], dy[k0], ix, t0, segs, n, n_static)
-    cum = 0
-    for k in range(G):
-        cum += gstep[k]
-        free[k] = cum
-    base = wind - free[k0]
-    any_free = False
-    for k in range(G):
-        free[k] = 1 if base + free[k] == 1 else 0
-        any_free = any_free or free[k] == 1
-        near[k] = -1
-        best[k] = np.inf
-    if not any_free:
-        return 0
-
-    # 4. nearest facing edge per free interval; equal distances keep the lower edge index
-    for f in range(nf):
-        k = ga[f]
-        if k < 0 or k == gb[f]:
-            continue
-        while k != gb[f]:
-            if free[k] == 1:
-                den = dx[k] * sey[f] - dy[k] * sex[f]
-                if den > 0.0:
-                    t = snum[f] / den
-                    if t < best[k] or (t == best[k] and fidx[f] < fidx[near[k]]):
-                        best[k] = t
-                        near[k] = f
-            k += 1
-            if k == G:
-                k = 0
-
-    # 5. emit vertices where the nearest edge changes
-    cnt = 0
-    cap = out.shape[0]
-    for g in range(G):
-        fp = near[g - 1 if g > 0 else G - 1]
-        fn = near[g]
-        if fp == fn:
-            continue
-        for e in range(2):
-            f = fp if e == 0 else fn
-            x, y = px, py
-            if f >= 0:
-                i = fidx[f]
-                x0, y0, x1, y1 = segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3]
-                dmin = np.inf
-                for r in range(gstart[g], gstart[g + 1]):
-                    j = rot[r]
-                    if ((pown[j] <= -2 and (pend[j] == f or -2 - pown[j] == f))
-                            or (orientation(x0, y0, x1, y1, qx[j], qy[j]) == 0
-                                and min(x0, x1) <= qx[j] <= max(x0, x1)
-                                and min(y0, y1) <= qy[j] <= max(y0, y1))):
-                        d = rx[j] * rx[j] + ry[j] * ry[j]
-                        if d < dmin:
-                            dmin = d
-                            x, y = qx[j], qy[j]
-                if dmin == np.inf:
-                    j = rot[gstart[g]]
-                    u = (rx[j] * say[f] - ry[j] * sax[f]) / (sex[f] * ry[j] - sey[f] * rx[j])
-                    u = min(max(u, 0.0), 1.0)
-                    x, y = segs[i, 0] + u * sex[f], segs[i, 1] + u * sey[f]
-            if cnt > 0 and cnt <= cap and out[cnt - 1, 0] == x and out[cnt - 1, 1] == y:
-                continue
-            if cnt < cap:
-                out[cnt, 0], out[cnt, 1] = x, y
-            cnt += 1
-    if cnt > cap:
-        return -cnt
-    if cnt > 1 and out[0, 0] == out[cnt - 1, 0] and out[0, 1] == out[cnt - 1, 1]:
-        cnt -= 1
-    return cnt
 
 
 # --- point location and triangular expansion --------------------------------------------------------
@@ -808,7 +509,6 @@ def _direct(px, py, ix, segs, out, ws, nrec) -> int:
             <= _KEY_GAP:
         return _DEGENERATE  # a change at angle 0: the reference's groups may straddle it
     cnt = 0
-    cap = out.shape[0]
     for step in range(nrun):
         k = kmin + step
         if k >= nrun:
@@ -829,16 +529,8 @@ def _direct(px, py, ix, segs, out, ws, nrec) -> int:
                 x, y = (vx, vy) if on_n else _point_on(px, py, n0, n1, n2, n3, vx, vy)
             if x != x:
                 return _DEGENERATE
-            if cnt > 0 and cnt <= cap and out[cnt - 1, 0] == x and out[cnt - 1, 1] == y:
-                continue
-            if cnt < cap:
-                out[cnt, 0], out[cnt, 1] = x, y
-            cnt += 1
-    if cnt > cap:
-        return -cnt
-    if cnt > 1 and out[0, 0] == out[cnt - 1, 0] and out[0, 1] == out[cnt - 1, 1]:
-        cnt -= 1
-    return cnt
+            cnt = _emit_vertex(out, cnt, x, y)
+    return _ring_count(out, cnt)
 
 
 @njit(cache=True)
@@ -906,7 +598,9 @@ def index_visibility(px: float, py: float, ix: IndexArrays, segs: np.ndarray, n:
         for i in range(n_static):
             ws.cand[i] = i
         nc = n_static
-    return _sweep(px, py, segs, n, n_static, ws.cand, nc, ix, t0, out, ws.fw, ws.iw)
+    sub = SweepSubset(ws.cand[:nc], ix.tri_wind[t0],
+                      ix.tring[ix.tring_off[t0]:ix.tring_off[t0 + 1]], ix.rseg_off)
+    return sweep_kernel(px, py, segs, n, n_static, out, ws.fw, ws.iw, sub)
 
 
 # --- ray casts and nearest edges on the grid --------------------------------------------------------
