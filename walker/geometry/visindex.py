@@ -99,6 +99,7 @@ from numpy.typing import ArrayLike
 
 from walker.defaults import INDEX_MIN_STATIC_EDGES, NO_HIT_DISTANCE_M
 from walker.geometry import (
+    clearance_range,
     nearest_object,
     orientation,
     point_segment_distance,
@@ -301,6 +302,15 @@ def _cell_of(ix, x, y):
     return i, j
 
 
+@njit(cache=True, inline="always")
+def _holds(px, py, ix, t, h) -> bool:
+    # the closure of triangle t holds p (exactly)
+    for e in range(3):
+        if _orient_v(px, py, ix.vxy, ix.tri[t, (e + 1) % 3], ix.tri[t, (e + 2) % 3], h) < 0:
+            return False
+    return True
+
+
 @njit(cache=True)
 def _locate(px, py, ix, starts, h) -> int:
     """Triangles whose closure holds p into ``starts``; their count, or -1 on overflow."""
@@ -309,15 +319,9 @@ def _locate(px, py, ix, starts, h) -> int:
         return 0
     c = j * ix.iparam[0] + i
     k = 0
-    vxy, tri = ix.vxy, ix.tri
     for q in range(ix.ctri_off[c], ix.ctri_off[c + 1]):
         t = ix.ctri[q]
-        inside = True
-        for e in range(3):
-            if _orient_v(px, py, vxy, tri[t, (e + 1) % 3], tri[t, (e + 2) % 3], h) < 0:
-                inside = False
-                break
-        if inside:
+        if _holds(px, py, ix, t, h):
             if k >= starts.shape[0]:
                 return -1
             starts[k] = t
@@ -554,11 +558,7 @@ def _first_triangle(px, py, ix, h) -> int:
     c = j * ix.iparam[0] + i
     for q in range(ix.ctri_off[c], ix.ctri_off[c + 1]):
         t = ix.ctri[q]
-        inside = True
-        for e in range(3):
-            if _orient_v(px, py, ix.vxy, ix.tri[t, (e + 1) % 3], ix.tri[t, (e + 2) % 3], h) < 0:
-                inside = False
-        if inside:
+        if _holds(px, py, ix, t, h):
             return t
     return -1
 
@@ -719,11 +719,7 @@ def index_clearance(px: float, py: float, ix: IndexArrays, segs: np.ndarray, n: 
     """:func:`walker.geometry.clearance` over ``segs[:n]`` (equal value)."""
     ns = min(ix.iparam[2], n)
     _, best = _nearest_static(px, py, ix, segs, ns, False)
-    for i in range(ns, n):
-        d = point_segment_distance(px, py, segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3])
-        if d < best:
-            best = d
-    return best
+    return min(best, clearance_range(px, py, segs, ns, n))
 
 
 @njit(cache=True)
