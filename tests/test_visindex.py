@@ -315,7 +315,7 @@ def test_kernel_contracts():
 
 def _direct_ring(env, p):
     """The fast path of index_visibility alone: the ring, or None if it defers to the sweep."""
-    import walker.geometry.visindex as vi
+    import walker.geometry.visindex.expansion as vi
 
     ix = _index(env)
     ws = ix.workspace(env.n_segs)
