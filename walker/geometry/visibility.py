@@ -666,22 +666,37 @@ def slice_offset(rows, r, hx, hy):
     return o
 
 
+class _Ray(NamedTuple):
+    # the vector from the observer to a ring vertex and its length (computed once per vertex)
+    x: float
+    y: float
+    norm: float
+
+
+class _RowRule(NamedTuple):
+    # how slice_rows writes its rows: bisector mode, the heading's unit vector, offsets left out
+    bisector_mode: int
+    hx: float
+    hy: float
+    lazy: bool
+
+
 @njit(cache=True, inline="always")
-def _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, width, area, bisector_mode, hx, hy,
-                 lazy):
-    # nc, ne: |c|, |e| (computed once per ring vertex by the caller)
-    if bisector_mode == 0:  # direction to the midpoint of the outer chord (authors' code)
-        bx, by = cx + ex, cy + ey
+def _write_slice(out, m, ring, i, j, c, e, width, area, rule):
+    # row m: the slice from ring vertex i (ray c) to vertex j (ray e)
+    if rule.bisector_mode == 0:  # direction to the midpoint of the outer chord (authors' code)
+        bx, by = c.x + e.x, c.y + e.y
     else:  # angular bisector: rotate the first ray by half the width (robust past pi)
-        c, s = math.cos(0.5 * width), math.sin(0.5 * width)
-        bx, by = (c * cx - s * cy) / nc, (s * cx + c * cy) / nc
+        cw, sw = math.cos(0.5 * width), math.sin(0.5 * width)
+        bx, by = (cw * c.x - sw * c.y) / c.norm, (sw * c.x + cw * c.y) / c.norm
     ln = math.hypot(bx, by)
     bx, by = bx / ln, by / ln
+    hx, hy = rule.hx, rule.hy
     out[m, 0], out[m, 1], out[m, 2], out[m, 3] = ring[i, 0], ring[i, 1], ring[j, 0], ring[j, 1]
     out[m, 4], out[m, 5] = bx, by
-    out[m, 6] = np.nan if lazy else math.atan2(abs(hx * by - hy * bx), hx * bx + hy * by)
+    out[m, 6] = np.nan if rule.lazy else math.atan2(abs(hx * by - hy * bx), hx * bx + hy * by)
     out[m, 7] = area
-    out[m, 8] = 0.5 * (nc + ne)
+    out[m, 8] = 0.5 * (c.norm + e.norm)
 
 
 COSINE_WINDOW = 1e-9
@@ -719,6 +734,7 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
     if n == 0:
         return 0
     hx, hy = math.cos(heading_rad), math.sin(heading_rad)
+    rule = _RowRule(bisector_mode, hx, hy, lazy)
     cos_min = math.cos(min_angle_rad)
     m = 0
     start = 0
@@ -749,15 +765,15 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
             continue  # radial or degenerate pair: no slice, contributes nothing
         if narrow_mode == 0 and bisector_mode == 0:  # w is only compared: skip most acos
             if _wider_than(cx, cy, ex, ey, nc, ne, min_angle_rad, cos_min):
-                _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, 0.0,
-                             0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy, lazy)
+                _write_slice(out, m, ring, i, j, _Ray(cx, cy, nc), _Ray(ex, ey, ne), 0.0,
+                             0.5 * (cx * ey - cy * ex), rule)
                 m += 1
             continue
         w = signed_angle_norms(cx, cy, ex, ey, nc, ne)
         if narrow_mode == 0:
             if w > min_angle_rad:
-                _write_slice(out, m, ring, i, j, cx, cy, ex, ey, nc, ne, w,
-                             0.5 * (cx * ey - cy * ex), bisector_mode, hx, hy, lazy)
+                _write_slice(out, m, ring, i, j, _Ray(cx, cy, nc), _Ray(ex, ey, ne), w,
+                             0.5 * (cx * ey - cy * ex), rule)
                 m += 1
             continue
         if first < 0:
@@ -766,15 +782,14 @@ def slice_rows(ring: np.ndarray, n: int, px: float, py: float, heading_rad: floa
         area += 0.5 * (cx * ey - cy * ex)
         last = j
         if width > min_angle_rad:
-            _write_slice(out, m, ring, first, j, ring[first, 0] - px, ring[first, 1] - py,
-                         ex, ey, nfirst, ne, width, area, bisector_mode, hx, hy, lazy)
+            _write_slice(out, m, ring, first, j, _Ray(ring[first, 0] - px, ring[first, 1] - py, nfirst),
+                         _Ray(ex, ey, ne), width, area, rule)
             m += 1
             first = -1
     if first >= 0:  # only when no pair is wide: keep the leftover as a slice
         lx, ly = ring[last, 0] - px, ring[last, 1] - py
-        _write_slice(out, m, ring, first, last, ring[first, 0] - px, ring[first, 1] - py,
-                     lx, ly, nfirst, math.hypot(lx, ly), width, area, bisector_mode, hx, hy,
-                     lazy)
+        _write_slice(out, m, ring, first, last, _Ray(ring[first, 0] - px, ring[first, 1] - py, nfirst),
+                     _Ray(lx, ly, math.hypot(lx, ly)), width, area, rule)
         m += 1
     return m
 
