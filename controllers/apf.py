@@ -36,7 +36,14 @@ from walker.defaults import (
     MIN_TRANSLATION_GAIN,
 )
 from walker.geometry import signed_angle
-from walker.geometry.potential import CANDIDATE_STEP_M, GRADIENT_MODES, MOVING_MODES, FieldLayout, descent_at
+from walker.geometry.potential import (
+    CANDIDATE_STEP_M,
+    GRADIENT_MODES,
+    MOVING_MODES,
+    Field,
+    FieldLayout,
+    descent_at,
+)
 from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.world import World
@@ -96,9 +103,9 @@ def _apf_kernel(decide, phys, delta, segs, n_segs, ring_xy, ring_off, n_rings, o
         py = phys[b, 1]
         hx = math.cos(phys[b, 2])
         hy = math.sin(phys[b, 2])
-        gx, gy, _ = descent_at(px, py, segs[b], n_segs, ring_xy[b], ring_off, n_rings, obj_start,
-                               obj_kind, first_moving, centres[b], moving_mode, grad_mode, cand,
-                               step, iscr, fscr)
+        gx, gy, _ = descent_at(px, py, Field(segs[b], obj_start, obj_kind, first_moving, centres[b],
+                                             moving_mode), ring_xy[b], ring_off, n_rings,
+                               grad_mode, cand, step, iscr, fscr)
         phi = signed_angle(hx, hy, gx, gy)
         against = hx * gx + hy * gy < 0.0
         if gains_mode == _GAINS_PASUMI:

@@ -179,9 +179,8 @@ def test_sampled_descent_follows_the_gradient_for_small_steps():
     rng = np.random.default_rng(5)
     for q in _random_points(e, rng, 20):
         g = neg_gradient(e, q)
-        _, _, k = descent_at(q[0], q[1], e.segs, e.n_segs, e.ring_xy, e.ring_off, e.n_rings,
-                             lay.obj_start, lay.obj_kind, lay.first_moving, np.zeros((0, 2)), 0,
-                             0, lay.cand, 1e-5, iscr, fscr)
+        _, _, k = descent_at(q[0], q[1], lay.field(e.segs, np.zeros((0, 2)), 0), e.ring_xy,
+                             e.ring_off, e.n_rings, 0, lay.cand, 1e-5, iscr, fscr)
         nearest = round(math.atan2(g[1], g[0]) / (2 * math.pi) * N_CANDIDATES) % N_CANDIDATES
         assert (k - nearest) % N_CANDIDATES in (0, 1, N_CANDIDATES - 1), q
 
@@ -220,9 +219,8 @@ def test_sampled_ties_go_to_the_later_candidate():
     iscr, fscr = lay.scratch()
     for cand, k_expect in (([[0.0, 1.0], [0.0, -1.0]], 1), ([[0.0, -1.0], [0.0, 1.0]], 1)):
         c = np.array(cand)
-        gx, gy, k = descent_at(0.0, 0.0, e.segs, e.n_segs, e.ring_xy, e.ring_off, e.n_rings,
-                               lay.obj_start, lay.obj_kind, lay.first_moving, np.zeros((0, 2)),
-                               0, 0, c, 0.25, iscr, fscr)
+        gx, gy, k = descent_at(0.0, 0.0, lay.field(e.segs, np.zeros((0, 2)), 0), e.ring_xy,
+                               e.ring_off, e.n_rings, 0, c, 0.25, iscr, fscr)
         assert k == k_expect
         assert (gx, gy) == tuple(c[k_expect])
     assert potential(e, (0.0, 0.25)) == potential(e, (0.0, -0.25)) == 3.5

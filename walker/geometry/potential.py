@@ -25,9 +25,10 @@ the two differ by a median of 1.3–1.6°, but by more than 9–21° at one poin
 corners, and wherever the gradient is small). As the step shrinks the sampled choice converges to
 the 3° candidate nearest −∇U.
 
-The compiled kernels take the object layout of :class:`FieldLayout` (built once per environment)
-and one slot's arrays (``segs`` (M, 4), ``ring_xy`` (R, 2), moving centres (K, 2); see
-:mod:`walker.geometry` for the conventions). :func:`potential`, :func:`neg_gradient` and
+The compiled kernels take a :class:`Field`: the object layout of :class:`FieldLayout` (built once
+per environment) with one slot's segments ``segs`` (M, 4) and moving centres (K, 2) (see
+:mod:`walker.geometry` for the conventions); :func:`descent_at` also takes the slot's rings
+``ring_xy`` (R, 2) to test the candidates' legality. :func:`potential`, :func:`neg_gradient` and
 :func:`descent_direction` wrap them for tests and plots.
 """
 
@@ -35,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -54,6 +56,7 @@ __all__ = [
     "N_CANDIDATES",
     "CANDIDATE_STEP_M",
     "FieldLayout",
+    "Field",
     "potential_at",
     "neg_gradient_at",
     "descent_at",
@@ -126,15 +129,37 @@ class FieldLayout:
     def n_objects(self) -> int:
         return len(self.obj_kind)
 
+    def field(self, segs: np.ndarray, centres: np.ndarray, moving_mode: int) -> Field:
+        """The :class:`Field` of one slot (its ``segs`` and moving ``centres``) in this layout."""
+        return Field(segs=segs, obj_start=self.obj_start, obj_kind=self.obj_kind,
+                     first_moving=self.first_moving, centres=centres, moving_mode=moving_mode)
+
     def scratch(self) -> tuple[np.ndarray, np.ndarray]:
         """Work arrays ``(iscr, fscr)`` for :func:`descent_at` (reuse them across calls)."""
         n = max(int(self.obj_start[-1]), self.n_objects, 1)
         return np.empty(2 * self.n_objects + 1, dtype=np.int64), np.empty((n, 12))
 
 
+class Field(NamedTuple):
+    """One slot's field as the compiled kernels take it: the objects U sums over (module notes).
+
+    ``segs`` (M, 4) and ``centres`` (K, 2) are the slot's segments and moving obstacles' centres;
+    ``obj_start``, ``obj_kind``, ``first_moving`` come from the environment's :class:`FieldLayout`;
+    ``moving_mode`` is :data:`MOVING_CENTRE` or :data:`MOVING_POLYGON`.
+    """
+
+    segs: np.ndarray
+    obj_start: np.ndarray
+    obj_kind: np.ndarray
+    first_moving: int
+    centres: np.ndarray
+    moving_mode: int
+
+
 @njit(cache=True)
 def _nearest_on_object(qx, qy, o, segs, obj_start, obj_kind, first_moving, centres, moving_mode):
-    """Distance from q to object o and the nearest point (first edge on ties)."""
+    """Distance from q to object o and the nearest point (first edge on ties); the arrays of a
+    :class:`Field`, which the callers take apart once, not per object."""
     if obj_kind[o] >= _MOVING and moving_mode == MOVING_CENTRE:
         cx = centres[o - first_moving, 0]
         cy = centres[o - first_moving, 1]
@@ -153,8 +178,9 @@ def _nearest_on_object(qx, qy, o, segs, obj_start, obj_kind, first_moving, centr
 
 
 @njit(cache=True)
-def potential_at(qx, qy, segs, obj_start, obj_kind, first_moving, centres, moving_mode):
+def potential_at(qx, qy, field):
     """U(q) = Σ_objects 1/d(q, object) (inf when q lies on an object)."""
+    segs, obj_start, obj_kind, first_moving, centres, moving_mode = field
     u = 0.0
     for o in range(obj_kind.shape[0]):
         d, _, _ = _nearest_on_object(qx, qy, o, segs, obj_start, obj_kind, first_moving, centres,
@@ -166,14 +192,14 @@ def potential_at(qx, qy, segs, obj_start, obj_kind, first_moving, centres, movin
 
 
 @njit(cache=True)
-def neg_gradient_at(qx, qy, segs, obj_start, obj_kind, first_moving, centres, moving_mode,
-                    power, inner_side_only):
+def neg_gradient_at(qx, qy, field, power, inner_side_only):
     """Σ_objects (q − o)/d^power, o the nearest point of each object (not normalised).
 
     ``power`` 3 gives the exact −∇U (analytic mode); any other value weighs by 1/d² instead, which
     with ``inner_side_only`` (a boundary edge counts only when q is on its free side) is the
     OpenRDW2 direction. Objects at distance 0 are skipped.
     """
+    segs, obj_start, obj_kind, first_moving, centres, moving_mode = field
     gx = 0.0
     gy = 0.0
     for o in range(obj_kind.shape[0]):
@@ -203,9 +229,13 @@ def _unit(x, y):
 
 
 @njit(cache=True)
-def descent_at(px, py, segs, n_segs, ring_xy, ring_off, n_rings, obj_start, obj_kind,
-               first_moving, centres, moving_mode, mode, cand, step, iscr, fscr):
+def descent_at(px, py, field, ring_xy, ring_off, n_rings, mode, cand, step, iscr, fscr):
     """Descent direction ĝ of U at p: ``(gx, gy, k)`` (docs/model.md#potential).
+
+    ``field``: the slot's :class:`Field`; ``ring_xy``, ``ring_off``, ``n_rings``: its rings (the
+    legality test of the candidates, :func:`walker.geometry.is_legal`); ``mode``: a
+    :data:`GRADIENT_MODES` code; ``cand``, ``step``: the sampled candidates' unit directions
+    (:attr:`FieldLayout.cand`) and distance (:data:`CANDIDATE_STEP_M`).
 
     ``k`` is the chosen candidate in ``sampled`` mode (−1 otherwise, and −1 when no candidate
     was legal: then the analytic direction is returned; the authors' code would abort).
@@ -227,13 +257,12 @@ def descent_at(px, py, segs, n_segs, ring_xy, ring_off, n_rings, obj_start, obj_
     """
     if mode != SAMPLED:
         if mode == ANALYTIC:
-            gx, gy = neg_gradient_at(px, py, segs, obj_start, obj_kind, first_moving, centres,
-                                     moving_mode, 3, False)
+            gx, gy = neg_gradient_at(px, py, field, 3, False)
         else:
-            gx, gy = neg_gradient_at(px, py, segs, obj_start, obj_kind, first_moving, centres,
-                                     moving_mode, 2, True)
+            gx, gy = neg_gradient_at(px, py, field, 2, True)
         ux, uy = _unit(gx, gy)
         return ux, uy, -1
+    segs, obj_start, obj_kind, first_moving, centres, moving_mode = field
     n_obj = obj_kind.shape[0]
     n_cand = cand.shape[0]
     # iscr: [0, n_obj] kept-edge offsets per object, [n_obj + 1, 2·n_obj] objects nearest first
@@ -417,6 +446,10 @@ def _slot_arrays(env: Environment | EnvView, slot: int):
     return env, env.segs, env.ring_xy, centres
 
 
+def _field(env: Environment, segs: np.ndarray, centres: np.ndarray, moving: str) -> Field:
+    return FieldLayout.from_env(env).field(segs, centres, _code(MOVING_MODES, moving, "moving"))
+
+
 def _code(table: dict[str, int], value: str, what: str) -> int:
     try:
         return table[value]
@@ -434,19 +467,15 @@ def potential(env: Environment | EnvView, q, *, moving: str = "centre", slot: in
     0.8
     """
     e, segs, _, centres = _slot_arrays(env, slot)
-    lay = FieldLayout.from_env(e)
-    return float(potential_at(float(q[0]), float(q[1]), segs, lay.obj_start, lay.obj_kind,
-                              lay.first_moving, centres, _code(MOVING_MODES, moving, "moving")))
+    field = _field(e, segs, centres, moving)
+    return float(potential_at(float(q[0]), float(q[1]), field))
 
 
 def neg_gradient(env: Environment | EnvView, q, *, moving: str = "centre",
                  slot: int = 0) -> np.ndarray:
     """The exact −∇U(q) = Σ (q − o_i)/d_i³ (not normalised), shape (2,)."""
     e, segs, _, centres = _slot_arrays(env, slot)
-    lay = FieldLayout.from_env(e)
-    gx, gy = neg_gradient_at(float(q[0]), float(q[1]), segs, lay.obj_start, lay.obj_kind,
-                             lay.first_moving, centres, _code(MOVING_MODES, moving, "moving"),
-                             3, False)
+    gx, gy = neg_gradient_at(float(q[0]), float(q[1]), _field(e, segs, centres, moving), 3, False)
     return np.array([gx, gy])
 
 
@@ -466,9 +495,8 @@ def descent_direction(env: Environment | EnvView, q, *, mode: str = "sampled",
     e, segs, rings, centres = _slot_arrays(env, slot)
     lay = FieldLayout.from_env(e)
     iscr, fscr = lay.scratch()
-    gx, gy, k = descent_at(float(q[0]), float(q[1]), segs, e.n_segs, rings, e.ring_off, e.n_rings,
-                           lay.obj_start, lay.obj_kind, lay.first_moving, centres,
-                           _code(MOVING_MODES, moving, "moving"),
+    field = lay.field(segs, centres, _code(MOVING_MODES, moving, "moving"))
+    gx, gy, k = descent_at(float(q[0]), float(q[1]), field, rings, e.ring_off, e.n_rings,
                            _code(GRADIENT_MODES, mode, "mode"), lay.cand, CANDIDATE_STEP_M, iscr,
                            fscr)
     g = np.array([gx, gy])

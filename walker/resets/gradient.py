@@ -21,7 +21,14 @@ import numpy as np
 from numba import njit
 
 from walker.geometry import closest_point_on_segment, nearest_object
-from walker.geometry.potential import CANDIDATE_STEP_M, GRADIENT_MODES, MOVING_MODES, FieldLayout, descent_at
+from walker.geometry.potential import (
+    CANDIDATE_STEP_M,
+    GRADIENT_MODES,
+    MOVING_MODES,
+    Field,
+    FieldLayout,
+    descent_at,
+)
 from walker.observation import Observation
 from walker.params import Param
 from walker.resets.base import ResetPolicy
@@ -45,15 +52,14 @@ def _gradient_kernel(slots, phys, segs, seg_obj, n_segs, ring_xy, ring_off, n_ri
         qy = py
         gx = 0.0
         gy = 0.0
+        field = Field(segs[b], obj_start, obj_kind, first_moving, centres[b], moving_mode)
         if n_steps == 0:
-            gx, gy, _ = descent_at(px, py, segs[b], n_segs, ring_xy[b], ring_off, n_rings,
-                                   obj_start, obj_kind, first_moving, centres[b], moving_mode,
-                                   grad_mode, cand, cand_step, iscr, fscr)
+            gx, gy, _ = descent_at(px, py, field, ring_xy[b], ring_off, n_rings, grad_mode, cand,
+                                   cand_step, iscr, fscr)
         else:
             for _s in range(n_steps):
-                sx, sy, _ = descent_at(qx, qy, segs[b], n_segs, ring_xy[b], ring_off, n_rings,
-                                       obj_start, obj_kind, first_moving, centres[b],
-                                       moving_mode, grad_mode, cand, cand_step, iscr, fscr)
+                sx, sy, _ = descent_at(qx, qy, field, ring_xy[b], ring_off, n_rings, grad_mode,
+                                       cand, cand_step, iscr, fscr)
                 if sx == 0.0 and sy == 0.0:
                     break
                 qx += step_m * sx
@@ -62,9 +68,8 @@ def _gradient_kernel(slots, phys, segs, seg_obj, n_segs, ring_xy, ring_off, n_ri
                 gx = qx - px
                 gy = qy - py
             else:
-                gx, gy, _ = descent_at(qx, qy, segs[b], n_segs, ring_xy[b], ring_off, n_rings,
-                                       obj_start, obj_kind, first_moving, centres[b],
-                                       moving_mode, grad_mode, cand, cand_step, iscr, fscr)
+                gx, gy, _ = descent_at(qx, qy, field, ring_xy[b], ring_off, n_rings, grad_mode,
+                                       cand, cand_step, iscr, fscr)
         if wall_fallback:
             _, s, _ = nearest_object(px, py, segs[b], seg_obj, n_segs)
             qx, qy = closest_point_on_segment(px, py, segs[b, s, 0], segs[b, s, 1],
