@@ -327,29 +327,6 @@ def _sort_points(order, cnt, m, key, rank) -> None:
         order[s + 1] = j
 
 
-@njit(cache=True, inline="always")
-def _emit_vertex(out: np.ndarray, cnt: int, x: float, y: float) -> int:
-    """Appends ``(x, y)`` to the ring ``out[:cnt]`` unless it repeats the last vertex; the new
-    count, which goes on growing past ``out``'s capacity (nothing is written there)."""
-    cap = out.shape[0]
-    if cnt > 0 and cnt <= cap and out[cnt - 1, 0] == x and out[cnt - 1, 1] == y:
-        return cnt
-    if cnt < cap:
-        out[cnt, 0], out[cnt, 1] = x, y
-    return cnt + 1
-
-
-@njit(cache=True, inline="always")
-def _ring_count(out: np.ndarray, cnt: int) -> int:
-    """The kernels' return value for ``cnt`` emitted vertices: ``-cnt`` if they did not fit in
-    ``out``, else ``cnt`` less a last vertex that repeats the first (the ring is not closed)."""
-    if cnt > out.shape[0]:
-        return -cnt
-    if cnt > 1 and out[0, 0] == out[cnt - 1, 0] and out[0, 1] == out[cnt - 1, 1]:
-        return cnt - 1
-    return cnt
-
-
 @njit(cache=True)
 def sweep_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: int, out: np.ndarray,
                  fw: np.ndarray, iw: np.ndarray, sub: SweepSubset | None) -> int:
@@ -378,13 +355,17 @@ def sweep_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: int, 
     # 1. classify segments; collect critical points (absolute and observer-relative)
     m = 0
     nf = 0
-    nc = n if sub is None else sub.edges.shape[0]
+    if sub is None:
+        nc = n
+    else:
+        edges = sub.edges  # (taken out of the tuple once: not per edge)
+        nc = edges.shape[0]
     nm = 0 if sub is None or n <= n_static else n - n_static  # moving edges after the subset
     for q in range(nc + nm):
         if sub is None:
             i = q
         else:
-            i = sub.edges[q] if q < nc else n_static + q - nc
+            i = edges[q] if q < nc else n_static + q - nc
         x0, y0, x1, y1 = segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3]
         ax, ay, bx, by = x0 - px, y0 - py, x1 - px, y1 - py
         if ax == bx and ay == by:
@@ -513,9 +494,10 @@ def sweep_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: int, 
             wind += _wind_seg(px, py, ddx, ddy, segs, i)
     else:
         wind = sub.wind
-        for q in range(sub.rings.shape[0]):
-            r = sub.rings[q]
-            for i in range(sub.ring_off[r], sub.ring_off[r + 1]):
+        rings, ring_off = sub.rings, sub.ring_off
+        for q in range(rings.shape[0]):
+            r = rings[q]
+            for i in range(ring_off[r], ring_off[r + 1]):
                 wind += _wind_seg(px, py, ddx, ddy, segs, i)
         for i in range(n_static, n):
             wind += _wind_seg(px, py, ddx, ddy, segs, i)
@@ -557,6 +539,7 @@ def sweep_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: int, 
 
     # 5. emit vertices where the nearest segment changes
     cnt = 0
+    cap = out.shape[0]
     for g in range(G):
         fp = near[g - 1 if g > 0 else G - 1]
         fn = near[g]
@@ -586,8 +569,16 @@ def sweep_kernel(px: float, py: float, segs: np.ndarray, n: int, n_static: int, 
                     u = (rx[j] * say[f] - ry[j] * sax[f]) / (sex[f] * ry[j] - sey[f] * rx[j])
                     u = min(max(u, 0.0), 1.0)
                     x, y = segs[i, 0] + u * sex[f], segs[i, 1] + u * sey[f]
-            cnt = _emit_vertex(out, cnt, x, y)
-    return _ring_count(out, cnt)
+            if cnt > 0 and cnt <= cap and out[cnt - 1, 0] == x and out[cnt - 1, 1] == y:
+                continue
+            if cnt < cap:
+                out[cnt, 0], out[cnt, 1] = x, y
+            cnt += 1
+    if cnt > cap:
+        return -cnt
+    if cnt > 1 and out[0, 0] == out[cnt - 1, 0] and out[0, 1] == out[cnt - 1, 1]:
+        cnt -= 1
+    return cnt
 
 
 def _as_point(point: ArrayLike) -> tuple[float, float]:

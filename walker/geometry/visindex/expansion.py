@@ -65,10 +65,8 @@ from numba import njit
 from walker.geometry import orientation
 from walker.geometry.visibility import (
     SweepSubset,
-    _emit_vertex,
     _pseudo_angle,
     _rel_cross,
-    _ring_count,
     sweep_kernel,
 )
 from walker.geometry.visindex.arrays import IndexArrays, IndexWorkspace
@@ -79,10 +77,11 @@ __all__ = ["index_visibility", "index_free"]
 
 
 @njit(cache=True, inline="always")
-def _holds(px, py, ix, t, h) -> bool:
-    # the closure of triangle t holds p (exactly)
+def _holds(px, py, vxy, tri, t, h) -> bool:
+    # the closure of triangle t holds p (exactly); vxy, tri: the index's (taken out of the
+    # IndexArrays once by the caller, not per triangle)
     for e in range(3):
-        if _orient_v(px, py, ix.vxy, ix.tri[t, (e + 1) % 3], ix.tri[t, (e + 2) % 3], h) < 0:
+        if _orient_v(px, py, vxy, tri[t, (e + 1) % 3], tri[t, (e + 2) % 3], h) < 0:
             return False
     return True
 
@@ -95,9 +94,10 @@ def _locate(px, py, ix, starts, h) -> int:
         return 0
     c = j * ix.iparam[0] + i
     k = 0
+    vxy, tri = ix.vxy, ix.tri
     for q in range(ix.ctri_off[c], ix.ctri_off[c + 1]):
         t = ix.ctri[q]
-        if _holds(px, py, ix, t, h):
+        if _holds(px, py, vxy, tri, t, h):
             if k >= starts.shape[0]:
                 return -1
             starts[k] = t
@@ -289,6 +289,7 @@ def _direct(px, py, ix, segs, out, ws, nrec) -> int:
             <= _KEY_GAP:
         return _DEGENERATE  # a change at angle 0: the reference's groups may straddle it
     cnt = 0
+    cap = out.shape[0]
     for step in range(nrun):
         k = kmin + step
         if k >= nrun:
@@ -309,8 +310,16 @@ def _direct(px, py, ix, segs, out, ws, nrec) -> int:
                 x, y = (vx, vy) if on_n else _point_on(px, py, n0, n1, n2, n3, vx, vy)
             if x != x:
                 return _DEGENERATE
-            cnt = _emit_vertex(out, cnt, x, y)
-    return _ring_count(out, cnt)
+            if cnt > 0 and cnt <= cap and out[cnt - 1, 0] == x and out[cnt - 1, 1] == y:
+                continue
+            if cnt < cap:
+                out[cnt, 0], out[cnt, 1] = x, y
+            cnt += 1
+    if cnt > cap:
+        return -cnt
+    if cnt > 1 and out[0, 0] == out[cnt - 1, 0] and out[0, 1] == out[cnt - 1, 1]:
+        cnt -= 1
+    return cnt
 
 
 @njit(cache=True)
@@ -332,9 +341,10 @@ def _first_triangle(px, py, ix, h) -> int:
     if i < 0:
         return -1
     c = j * ix.iparam[0] + i
+    vxy, tri = ix.vxy, ix.tri
     for q in range(ix.ctri_off[c], ix.ctri_off[c + 1]):
         t = ix.ctri[q]
-        if _holds(px, py, ix, t, h):
+        if _holds(px, py, vxy, tri, t, h):
             return t
     return -1
 
