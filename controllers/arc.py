@@ -15,12 +15,11 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
+from walker.controllers.common import GainArrays, ObservedArrays, translation_clamps
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
-    MAX_TRANSLATION_GAIN,
     MIN_ROTATION_GAIN,
-    MIN_TRANSLATION_GAIN,
 )
 from walker.geometry import ray_cast
 from walker.geometry.float32 import (
@@ -30,12 +29,12 @@ from walker.geometry.float32 import (
     slot_walls_f32,
     wall_buffers_f32,
 )
-from walker.geometry.visindex import engine_index, engine_ray_cast
+from walker.geometry.visindex import EngineIndex, IndexArrays, engine_index, engine_ray_cast
 from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.world import World
 
-__all__ = ["ARC", "arc_kernel", "arc_kernel_f32"]
+__all__ = ["ARC", "ARCParams", "ARCArrays", "RayScene", "WallsF32", "arc_kernel", "arc_kernel_f32"]
 
 INITIAL_PREV_LOSS_M = -1.0
 """``L_prev`` before a trial's first controller call (docs/model.md#arc, step 5)."""
@@ -46,11 +45,69 @@ IDENTITY_ROTATION_GAIN = 1.0
 SMOOTHING_MODES = ("authors", "working")
 MEMORY_MODES = ("trial", "run")
 
-# Layout of the packed parameter vector handed to the kernel (one array instead of many scalars
-# keeps the per-frame call cheap).
-_P_THRESHOLD, _P_ROT_MIN, _P_ROT_MAX, _P_TRANS_MIN, _P_TRANS_MAX = 0, 1, 2, 3, 4
-_P_CURV_FULL, _P_FULL_LOSS, _P_SMOOTH = 5, 6, 7
-_N_P = 8
+
+class ARCParams(NamedTuple):
+    """ARC's parameters as its kernels take them (from :attr:`ARC.PARAMS`)."""
+
+    threshold_m: float
+    min_rotation_gain: float
+    max_rotation_gain: float
+    min_translation_gain: float
+    max_translation_gain: float
+    curvature_rad_per_s: float
+    """Full-strength curvature, 1/curvature_radius_m."""
+    curvature_deg_f32: float
+    """The same in the authors' float32 deg/s, 360 / (2π·r) (:func:`arc_kernel_f32`)."""
+    full_curvature_loss_m: float
+    smoothing_factor: float
+    working: bool
+    """``smoothing="working"``: turning frames update the smoothing memory."""
+
+    @classmethod
+    def of(cls, p) -> ARCParams:
+        """From resolved :attr:`ARC.PARAMS` values."""
+        r = float(p["curvature_radius_m"])
+        return cls(float(p["threshold_m"]), float(p["min_rotation_gain"]),
+                   float(p["max_rotation_gain"]), float(p["min_translation_gain"]),
+                   float(p["max_translation_gain"]), 1.0 / r, float(curvature_deg_f32(r)),
+                   float(p["full_curvature_loss_m"]), float(p["smoothing_factor"]),
+                   p["smoothing"] == "working")
+
+
+class RayScene(NamedTuple):
+    """One environment's edges for :func:`arc_kernel`'s rays: ``segs`` (B, M, 4) with the first
+    ``n`` used, and its index (:func:`walker.geometry.visindex.engine_index`; queried only when
+    the kernel's switch for it is True)."""
+
+    segs: np.ndarray
+    n: int
+    ix: IndexArrays
+
+
+class WallsF32(NamedTuple):
+    """One environment's edges for :func:`arc_kernel_f32`: ``segs`` (B, M, 4), ``n`` used, the
+    first ``n_static`` static, and :func:`walker.geometry.float32.wall_buffers_f32`'s ``static``
+    walls and ``buf`` scratch."""
+
+    segs: np.ndarray
+    n: int
+    n_static: int
+    static: np.ndarray
+    buf: np.ndarray
+
+
+class ARCArrays(NamedTuple):
+    """:func:`arc_kernel`'s (``physical``, ``virtual``: :class:`RayScene`) or
+    :func:`arc_kernel_f32`'s (:class:`WallsF32`) arrays."""
+
+    obs: ObservedArrays
+    physical: RayScene | WallsF32
+    virtual: RayScene | WallsF32
+    prev_loss: np.ndarray
+    """(B,) ``L_prev``, updated in place."""
+    prev_gain: np.ndarray
+    """(B,) ``g_prev`` of the rotation smoothing, updated in place."""
+    gains: GainArrays
 
 
 @njit(cache=True, inline="always")
@@ -72,42 +129,42 @@ def _three_rays(pose, segs, n, use, ix):
             ray_cast(x, y, -hy, hx, segs, n))
 
 
+@njit(cache=True, inline="always")
+def _remember(a, b, dth, loss, rot, trans, curv, working):
+    """Steps 5-6 of both kernels: the smoothing memory, ``L_prev`` and the gains of slot ``b``."""
+    if working and dth != 0.0:
+        a.prev_gain[b] = rot
+    a.prev_loss[b] = loss
+    a.gains.rotation[b] = rot
+    a.gains.translation[b] = trans
+    a.gains.curvature_rad_per_s[b] = curv
+
+
 @njit(cache=True)
-def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, puse, pix, vuse, vix,
-               prm, working, prev_loss, prev_gain, g_rot, g_trans, g_curv):
+def arc_kernel(a, prm, puse, vuse):
     """ARC's gains for every slot with ``decide[b]`` (docs/model.md#arc); other slots are left untouched.
 
-    Parameters
-    ----------
-    decide, first_frame : (B,) bool
-    phys, virt : (B, 3) float64
-        Pre-update poses ``(x_m, y_m, heading_rad)`` (docs/model.md#frame-loop).
-    delta : (B, 3) float64
-        Virtual ``(dx_m, dy_m, dθ_rad)`` of the entry about to be consumed.
-    psegs, vsegs : (B, M, 4) float64
-        Each slot's physical / virtual edges (moving obstacles at their current place);
-        only the first ``pn`` / ``vn`` rows are used.
-    puse, pix, vuse, vix
-        Each environment's index switch and arrays (:func:`walker.geometry.visindex.engine_index`):
-        big worlds (``use`` True) cast their rays through the index, with the same distances;
-        ``use`` None (small worlds): the sweeps, and the index's kernels are not compiled.
-    prm : (8,) float64
-        Packed parameters (see :class:`ARC`).
-    working : bool
-        Update the smoothing memory ``prev_gain`` on turning frames (``smoothing="working"``).
-    prev_loss, prev_gain : (B,) float64
-        Per-slot memory, updated in place.
-    g_rot, g_trans, g_curv : (B,) float64
-        Output gains (rotation and translation physical/virtual, curvature in rad/s, + = left).
+    ``a`` is an :class:`ARCArrays` of :class:`RayScene`: the observation's pre-update poses
+    (docs/model.md#frame-loop) and virtual deltas, each environment's edges (moving obstacles at
+    their current place), the per-slot memory and the output gains (rotation and translation
+    physical/virtual, curvature in rad/s, + = left). ``prm``: :class:`ARCParams`. ``puse``,
+    ``vuse``: each environment's index switch (:func:`walker.geometry.visindex.engine_index`):
+    True casts the rays through the index, with the same distances; None (small worlds): the
+    sweeps, and the index's kernels are not compiled.
     """
-    threshold = prm[_P_THRESHOLD]
-    alpha = prm[_P_SMOOTH]
+    decide, first_frame, phys, virt, delta = a.obs
+    ps = a.physical
+    vs = a.virtual
+    prev_loss = a.prev_loss
+    prev_gain = a.prev_gain
+    threshold = prm.threshold_m
+    alpha = prm.smoothing_factor
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
         # 1. rays from the pre-update poses
-        p_n, p_e, p_w = _three_rays(phys[b], psegs[b], pn, puse, pix)
-        v_n, v_e, v_w = _three_rays(virt[b], vsegs[b], vn, vuse, vix)
+        p_n, p_e, p_w = _three_rays(phys[b], ps.segs[b], ps.n, puse, ps.ix)
+        v_n, v_e, v_w = _three_rays(virt[b], vs.segs[b], vs.n, vuse, vs.ix)
         l_n = p_n - v_n
         l_e = p_e - v_e
         l_w = p_w - v_w
@@ -121,58 +178,38 @@ def arc_kernel(decide, first_frame, phys, virt, delta, psegs, pn, vsegs, vn, pus
         if loss >= threshold and not first_frame[b]:
             if dth != 0.0:
                 # 4. turning frame: rotation only
-                target = prm[_P_ROT_MIN] if loss > prev_loss[b] else prm[_P_ROT_MAX]
+                target = prm.min_rotation_gain if loss > prev_loss[b] else prm.max_rotation_gain
                 rot = (1.0 - alpha) * prev_gain[b] + alpha * target
             elif delta[b, 0] != 0.0 or delta[b, 1] != 0.0:
                 # 5. walking frame: curvature toward the more misaligned side, translation P_N/V_N
-                full = prm[_P_CURV_FULL]
-                scale_m = prm[_P_FULL_LOSS]
+                full = prm.curvature_rad_per_s
+                scale_m = prm.full_curvature_loss_m
                 if l_w > l_e:
                     curv = full * min(1.0, abs(l_w) / scale_m)
                 elif l_e > l_w:
                     curv = -full * min(1.0, abs(l_e) / scale_m)
                 if l_n != 0.0:
-                    trans = p_n / v_n if v_n > 0.0 else prm[_P_TRANS_MAX]
-                    trans = min(max(trans, prm[_P_TRANS_MIN]), prm[_P_TRANS_MAX])
-        if working and dth != 0.0:
-            prev_gain[b] = rot
+                    hi = prm.max_translation_gain
+                    trans = p_n / v_n if v_n > 0.0 else hi
+                    trans = min(max(trans, prm.min_translation_gain), hi)
         # 6. remember the loss on every controller call
-        prev_loss[b] = loss
-        g_rot[b] = rot
-        g_trans[b] = trans
-        g_curv[b] = curv
+        _remember(a, b, dth, loss, rot, trans, curv, prm.working)
 
 
 class ARCState(NamedTuple):
     """:func:`arc_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
 
-    decide: np.ndarray
-    first_frame: np.ndarray
-    phys: np.ndarray
-    virt: np.ndarray
-    delta: np.ndarray
-    psegs: np.ndarray
-    pn: int
-    vsegs: np.ndarray
-    vn: int
+    arrays: ARCArrays
+    prm: ARCParams
     puse: bool | None
-    pix: Any
     vuse: bool | None
-    vix: Any
-    prm: np.ndarray
-    working: bool
-    prev_loss: np.ndarray
-    prev_gain: np.ndarray
-    g_rot: np.ndarray
-    g_trans: np.ndarray
-    g_curv: np.ndarray
 
 
 @overload(compiled_decide)
 def _compiled_decide(state):
     if isinstance(state, types.BaseNamedTuple) and state.instance_class is ARCState:
         def impl(state):
-            arc_kernel(*state)
+            arc_kernel(state.arrays, state.prm, state.puse, state.vuse)
         return impl
     return None
 
@@ -188,32 +225,36 @@ def _three_rays_f32(pose, walls, n):
 
 
 @njit(cache=True)
-def arc_kernel_f32(decide, first_frame, phys, virt, delta, psegs, pn, pns, pstatic, pbuf, vsegs,
-                   vn, vns, vstatic, vbuf, prm, curv_full, working, prev_loss, prev_gain, g_rot,
-                   g_trans, g_curv):
+def arc_kernel_f32(a, prm):
     """:func:`arc_kernel` as the authors' ``arc::update`` computes it in float32
-    (``src/arc.cpp`` at 94e7159; ``simulation.arithmetic: authors``, docs/model.md#arithmetic).
+    (``src/arc.cpp`` at 94e7159; ``simulation.arithmetic: authors``, docs/model.md#arithmetic),
+    on an :class:`ARCArrays` of :class:`WallsF32`.
 
     Rays, losses and their comparisons in float32; the rotation gain
     ``(1 − a)·g_prev + a·g_target``, the curvature ``radians(min(c·|min(1, L)|, c))`` in rad/s
-    with ``c = curv_full`` their ``360 / (2π·r)`` in deg/s (``L`` divided by
+    with ``c = prm.curvature_deg_f32`` their ``360 / (2π·r)`` in deg/s (``L`` divided by
     ``full_curvature_loss_m``, 1 by default) and the translation gain ``clamp(P_N / V_N)`` in
     float32. The outputs are float32 values.
     """
     f32 = np.float32
-    threshold = f32(prm[_P_THRESHOLD])
-    alpha = f32(prm[_P_SMOOTH])
-    full = f32(curv_full)
-    scale_m = f32(prm[_P_FULL_LOSS])
-    lo = f32(prm[_P_TRANS_MIN])
-    hi = f32(prm[_P_TRANS_MAX])
+    decide, first_frame, phys, virt, delta = a.obs
+    pw = a.physical
+    vw = a.virtual
+    prev_loss = a.prev_loss
+    prev_gain = a.prev_gain
+    threshold = f32(prm.threshold_m)
+    alpha = f32(prm.smoothing_factor)
+    full = f32(prm.curvature_deg_f32)
+    scale_m = f32(prm.full_curvature_loss_m)
+    lo = f32(prm.min_translation_gain)
+    hi = f32(prm.max_translation_gain)
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
-        mp = slot_walls_f32(pstatic, psegs[b], pns, pn, pbuf)
-        mv = slot_walls_f32(vstatic, vsegs[b], vns, vn, vbuf)
-        p_n, p_e, p_w = _three_rays_f32(phys[b], pbuf, mp)
-        v_n, v_e, v_w = _three_rays_f32(virt[b], vbuf, mv)
+        mp = slot_walls_f32(pw.static, pw.segs[b], pw.n_static, pw.n, pw.buf)
+        mv = slot_walls_f32(vw.static, vw.segs[b], vw.n_static, vw.n, vw.buf)
+        p_n, p_e, p_w = _three_rays_f32(phys[b], pw.buf, mp)
+        v_n, v_e, v_w = _three_rays_f32(virt[b], vw.buf, mv)
         l_n = p_n - v_n
         l_e = p_e - v_e
         l_w = p_w - v_w
@@ -224,7 +265,8 @@ def arc_kernel_f32(decide, first_frame, phys, virt, delta, psegs, pn, pns, pstat
         dth = delta[b, 2]
         if not (loss < threshold or first_frame[b]):
             if dth != 0.0:
-                target = f32(prm[_P_ROT_MIN] if loss > f32(prev_loss[b]) else prm[_P_ROT_MAX])
+                target = f32(prm.min_rotation_gain if loss > f32(prev_loss[b])
+                             else prm.max_rotation_gain)
                 rot = (f32(1.0) - alpha) * f32(prev_gain[b]) + target * alpha
             elif delta[b, 0] != 0.0 or delta[b, 1] != 0.0:
                 if l_w > l_e:  # set_curvature_gain in deg/s, then math::radians
@@ -239,12 +281,7 @@ def arc_kernel_f32(decide, first_frame, phys, virt, delta, psegs, pn, pns, pstat
                         trans = lo
                     if not trans < hi:
                         trans = hi
-        if working and dth != 0.0:
-            prev_gain[b] = rot
-        prev_loss[b] = loss
-        g_rot[b] = rot
-        g_trans[b] = trans
-        g_curv[b] = curv
+        _remember(a, b, dth, loss, rot, trans, curv, prm.working)
 
 
 class ARC(BaseController):
@@ -308,10 +345,7 @@ class ARC(BaseController):
               cite="docs/model.md#arc", doc="rotation target when the alignment got worse"),
         Param(name="max_rotation_gain", default=MAX_ROTATION_GAIN, kind=float, low=0.0, low_open=True,
               cite="docs/model.md#arc", doc="rotation target when the alignment did not worsen"),
-        Param(name="min_translation_gain", default=MIN_TRANSLATION_GAIN, kind=float, low=0.0, low_open=True,
-              cite="docs/model.md#arc; docs/model.md#thresholds", doc="lower clamp of P_N/V_N"),
-        Param(name="max_translation_gain", default=MAX_TRANSLATION_GAIN, kind=float, low=0.0, low_open=True,
-              cite="docs/model.md#arc; docs/model.md#thresholds", doc="upper clamp of P_N/V_N"),
+        *translation_clamps("P_N/V_N", "docs/model.md#arc; docs/model.md#thresholds"),
         Param(name="curvature_radius_m", default=CURVATURE_RADIUS_M, kind=float, low=0.0, low_open=True,
               unit="m", cite="docs/model.md#thresholds (7.5 m → 7.6394 °/s)",
               doc="full-strength curvature is 1/radius rad/s (per time, as the authors apply it)"),
@@ -336,21 +370,14 @@ class ARC(BaseController):
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
-        p = self.params
-        self._prm = np.zeros(_N_P)
-        self._prm[_P_THRESHOLD] = p["threshold_m"]
-        self._prm[_P_ROT_MIN] = p["min_rotation_gain"]
-        self._prm[_P_ROT_MAX] = p["max_rotation_gain"]
-        self._prm[_P_TRANS_MIN] = p["min_translation_gain"]
-        self._prm[_P_TRANS_MAX] = p["max_translation_gain"]
-        self._prm[_P_CURV_FULL] = 1.0 / float(p["curvature_radius_m"])
-        self._prm[_P_FULL_LOSS] = p["full_curvature_loss_m"]
-        self._prm[_P_SMOOTH] = p["smoothing_factor"]
-        self._working = p["smoothing"] == "working"
-        self._run_memory = p["memory"] == "run"
+        self._prm = ARCParams.of(self.params)
+        self._run_memory = self.params["memory"] == "run"
         self.prev_loss_m = np.zeros(0)
         self.prev_rotation_gain = np.zeros(0)
         self._fresh = np.zeros(0, dtype=np.bool_)
+        self._index: tuple[EngineIndex, EngineIndex] | None = None
+        # simulation.arithmetic authors: each environment's wall_buffers_f32, else None
+        self._f32: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
 
     def bind(self, world: World, n_slots: int) -> None:
         """Allocate the per-slot memory (``L_prev``, ``g_prev``) for ``n_slots`` slots."""
@@ -361,8 +388,7 @@ class ARC(BaseController):
         self._index = (engine_index(world.physical), engine_index(world.virtual))
         self._f32 = None
         if world.rules.authors_arithmetic:  # docs/model.md#arithmetic
-            self._f32 = (wall_buffers_f32(world.physical), wall_buffers_f32(world.virtual),
-                         float(curvature_deg_f32(float(self.params["curvature_radius_m"]))))
+            self._f32 = (wall_buffers_f32(world.physical), wall_buffers_f32(world.virtual))
 
     def start_trial(self, slot: int) -> None:
         """Forget ``slot``'s memory: ``L_prev = −1``, ``g_prev = 1`` (see Notes)."""
@@ -388,26 +414,25 @@ class ARC(BaseController):
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
         self._check_bound(obs)
-        p, v, g = obs.physical, obs.virtual, self.gains
         first = obs.first_frame & self._fresh if self._run_memory else obs.first_frame
-        f32 = getattr(self, "_f32", None)
-        if f32 is not None:
-            (pstatic, pbuf), (vstatic, vbuf), full = f32
-            arc_kernel_f32(obs.decide, first, obs.physical_pose, obs.virtual_pose,
-                           obs.virtual_delta, p.segs, p.n_segs, p.n_static_segs, pstatic, pbuf,
-                           v.segs, v.n_segs, v.n_static_segs, vstatic, vbuf, self._prm, full,
-                           self._working, self.prev_loss_m, self.prev_rotation_gain, g.rotation,
-                           g.translation, g.curvature_rad_per_s)
-            return g
-        arc_kernel(*self._state(obs, first))
-        return g
+        if self._f32 is not None:
+            (pstatic, pbuf), (vstatic, vbuf) = self._f32
+            p, v = obs.physical, obs.virtual
+            arc_kernel_f32(self._arrays(obs, first,
+                                        WallsF32(p.segs, p.n_segs, p.n_static_segs, pstatic, pbuf),
+                                        WallsF32(v.segs, v.n_segs, v.n_static_segs, vstatic, vbuf)),
+                           self._prm)
+            return self.gains
+        s = self._state(obs, first)
+        arc_kernel(s.arrays, s.prm, s.puse, s.vuse)
+        return self.gains
 
     def compiled_state(self, obs: Observation) -> ARCState | None:
         """:func:`arc_kernel`'s arguments over ``obs`` (see
         :func:`walker.observation.compiled_decide`); ``None`` in the authors' float32
         arithmetic and with the run-long memory (their first-frame mask is Python's, per frame)."""
         self._check_bound(obs)
-        if getattr(self, "_f32", None) is not None or self._run_memory:
+        if self._f32 is not None or self._run_memory:
             return None
         return self._state(obs, obs.first_frame)
 
@@ -418,10 +443,13 @@ class ARC(BaseController):
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
 
+    def _arrays(self, obs: Observation, first: np.ndarray, physical, virtual) -> ARCArrays:
+        return ARCArrays(ObservedArrays.of(obs, first), physical, virtual, self.prev_loss_m,
+                         self.prev_rotation_gain, GainArrays.of(self.gains))
+
     def _state(self, obs: Observation, first: np.ndarray) -> ARCState:
-        p, v, g = obs.physical, obs.virtual, self.gains
+        p, v = obs.physical, obs.virtual
         pi, vi = self._index
-        return ARCState(obs.decide, first, obs.physical_pose, obs.virtual_pose,
-                        obs.virtual_delta, p.segs, p.n_segs, v.segs, v.n_segs, pi.use, pi.arrays,
-                        vi.use, vi.arrays, self._prm, self._working, self.prev_loss_m,
-                        self.prev_rotation_gain, g.rotation, g.translation, g.curvature_rad_per_s)
+        arrays = self._arrays(obs, first, RayScene(p.segs, p.n_segs, pi.arrays),
+                              RayScene(v.segs, v.n_segs, vi.arrays))
+        return ARCState(arrays, self._prm, pi.use, vi.use)

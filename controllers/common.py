@@ -1,0 +1,58 @@
+"""What the bundled controllers' kernels share: the structs they take and the rules they have in common.
+
+A kernel takes ``typing.NamedTuple`` structs of named, typed fields (numba passes them by value and
+reads a field at no cost): :class:`ObservedArrays`, the observation's arrays; :class:`GainArrays`,
+the gain buffers it writes; a controller's own struct of scratch and memory; and one of its
+parameters. A compile-time switch (``True`` or ``None``, docs/model.md#compilation) stays an
+argument of its own: numba drops a branch ``if x is not None`` only for an argument ``x``, not for
+a field.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from walker.defaults import MAX_TRANSLATION_GAIN, MIN_TRANSLATION_GAIN
+from walker.observation import Gains, Observation
+from walker.params import Param
+
+__all__ = ["ObservedArrays", "GainArrays", "translation_clamps"]
+
+
+class ObservedArrays(NamedTuple):
+    """The (B, ...) arrays of an :class:`~walker.observation.Observation`, same names."""
+
+    decide: np.ndarray
+    first_frame: np.ndarray
+    physical_pose: np.ndarray
+    virtual_pose: np.ndarray
+    virtual_delta: np.ndarray
+
+    @classmethod
+    def of(cls, obs: Observation, first_frame: np.ndarray | None = None) -> ObservedArrays:
+        """``obs``'s arrays; ``first_frame`` replaces its mask (ARC's run-long memory)."""
+        return cls(obs.decide, obs.first_frame if first_frame is None else first_frame,
+                   obs.physical_pose, obs.virtual_pose, obs.virtual_delta)
+
+
+class GainArrays(NamedTuple):
+    """The (B,) buffers of a :class:`~walker.observation.Gains`, same names."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
+    curvature_rad_per_s: np.ndarray
+
+    @classmethod
+    def of(cls, gains: Gains) -> GainArrays:
+        return cls(gains.rotation, gains.translation, gains.curvature_rad_per_s)
+
+
+def translation_clamps(ratio: str, cite: str) -> tuple[Param, Param]:
+    """``min_translation_gain`` and ``max_translation_gain``, the perceptual clamps of the
+    translation gain ``ratio`` (docs/model.md#thresholds)."""
+    return (Param(name="min_translation_gain", default=MIN_TRANSLATION_GAIN, kind=float, low=0.0,
+                  low_open=True, cite=cite, doc=f"lower clamp of {ratio}"),
+            Param(name="max_translation_gain", default=MAX_TRANSLATION_GAIN, kind=float, low=0.0,
+                  low_open=True, cite=cite, doc=f"upper clamp of {ratio}"))
