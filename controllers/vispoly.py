@@ -19,12 +19,11 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
+from walker.controllers.common import GainArrays, ObservedArrays, translation_clamps
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
-    MAX_TRANSLATION_GAIN,
     MIN_ROTATION_GAIN,
-    MIN_TRANSLATION_GAIN,
 )
 from walker.errors import ConfigError
 from walker.geometry import signed_angle
@@ -48,13 +47,14 @@ from walker.geometry.visibility import (
     visibility_kernel_ws,
     visibility_workspace,
 )
-from walker.geometry.visindex import engine_index, engine_visibility
-from walker.observation import Gains, Observation, compiled_decide
+from walker.geometry.visindex import IndexArrays, IndexWorkspace, engine_index, engine_visibility
+from walker.observation import EnvView, Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.types import Pose
 from walker.world import Environment, World
 
-__all__ = ["VisPoly", "vispoly_kernel", "decide_frame", "explain_frame", "FrameExplanation"]
+__all__ = ["VisPoly", "VisPolyParams", "VisPolyArrays", "PolygonScene", "vispoly_kernel",
+           "decide_frame", "explain_frame", "FrameExplanation"]
 
 TRANSLATION_MODES = ("forward", "matched")
 """Which physical/virtual slice pair sets the translation gain (docs/differences.md#vispoly)."""
@@ -62,11 +62,39 @@ TRANSLATION_MODES = ("forward", "matched")
 ELIGIBILITY_MODES = ("inclusive", "strict")
 """How physical slices qualify as turn targets (docs/differences.md#vispoly)."""
 
-# Layout of the packed parameter vector handed to the kernels.
-_P_ROT_AWAY, _P_ROT_TOWARD, _P_TRANS_MIN, _P_TRANS_MAX, _P_CURV = 0, 1, 2, 3, 4
-_P_MIN_ANGLE, _P_BISECTOR, _P_NARROW, _P_TRANSLATION, _P_ELIGIBILITY = 5, 6, 7, 8, 9
-_P_CURV_F32 = 10  # the authors' curvature rate radians(360 / (2π·r)) in float32, rad/s
-_N_P = 11
+
+
+class VisPolyParams(NamedTuple):
+    """Vis-Poly's parameters as its kernels take them (:meth:`of` :attr:`VisPoly.PARAMS`)."""
+
+    away_rotation_gain: float
+    toward_rotation_gain: float
+    min_translation_gain: float
+    max_translation_gain: float
+    curvature_rad_per_s: float
+    """1/curvature_radius_m."""
+    curvature_f32_rad_per_s: float
+    """The authors' rate radians(360 / (2π·r)) in float32 (:func:`decide_frame_f32`)."""
+    min_slice_angle_rad: float
+    bisector: int
+    """Index in :data:`walker.geometry.visibility.BISECTOR_MODES`."""
+    narrow: int
+    """Index in :data:`walker.geometry.visibility.NARROW_MODES`."""
+    matched_translation: bool
+    """``translation="matched"`` (else ``"forward"``)."""
+    strict_eligibility: bool
+    """``eligibility="strict"`` (else ``"inclusive"``)."""
+
+    @classmethod
+    def of(cls, p) -> VisPolyParams:
+        """From resolved :attr:`VisPoly.PARAMS` values."""
+        r = float(p["curvature_radius_m"])
+        return cls(float(p["away_rotation_gain"]), float(p["toward_rotation_gain"]),
+                   float(p["min_translation_gain"]), float(p["max_translation_gain"]), 1.0 / r,
+                   float(curvature_rate_f32(r)), math.radians(float(p["min_slice_angle_deg"])),
+                   BISECTOR_MODES.index(p["bisector"]), NARROW_MODES.index(p["narrow"]),
+                   p["translation"] == "matched", p["eligibility"] == "strict")
+
 
 # decide_frame's result vector: gains, then the chosen rows (-1: none)
 _R_ROT, _R_TRANS, _R_CURV, _R_PHYS, _R_VIRT, _R_STEER_X, _R_STEER_Y = 0, 1, 2, 3, 4, 5, 6
@@ -109,6 +137,35 @@ def _slices_f32(rows, m, x, y, heading):
     sort_rows(rows, m, _OFFSET)
 
 
+@njit(cache=True, inline="always")
+def _begin(res, pm, vm):
+    """Both decisions' start: ``res`` says no redirection and no rows; False when either side
+    has no slice (then that is the decision)."""
+    res[_R_ROT] = 1.0
+    res[_R_TRANS] = 1.0
+    res[_R_CURV] = 0.0
+    res[_R_PHYS] = -1.0
+    res[_R_VIRT] = -1.0
+    res[_R_STEER_X] = 0.0
+    res[_R_STEER_Y] = 0.0
+    return pm > 0 and vm > 0
+
+
+@njit(cache=True, inline="always")
+def _steer(res, phys_row, virt_row, bx, by):
+    """The chosen rows and the steering direction into ``res``."""
+    res[_R_PHYS] = phys_row
+    res[_R_VIRT] = virt_row
+    res[_R_STEER_X] = bx
+    res[_R_STEER_Y] = by
+
+
+@njit(cache=True, inline="always")
+def _rotation_gain(prm, dth, side):
+    """A turning frame's gain: toward the steering direction's side (``side`` > 0: left) or away."""
+    return prm.toward_rotation_gain if (dth > 0.0) == (side > 0.0) else prm.away_rotation_gain
+
+
 @njit(cache=True)
 def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
     """:func:`decide_frame` as the authors' ``vis_poly_rdw::set_steer_target`` and
@@ -118,14 +175,7 @@ def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
     ``signed_angle`` (0, also for angles too small for acosf, counts as left), translation
     ``clamp(ℓ_P[0] / ℓ_V[0])`` in float32, curvature ``radians(360 / (2π·r))`` in float32."""
     f32 = np.float32
-    res[_R_ROT] = 1.0
-    res[_R_TRANS] = 1.0
-    res[_R_CURV] = 0.0
-    res[_R_PHYS] = -1.0
-    res[_R_VIRT] = -1.0
-    res[_R_STEER_X] = 0.0
-    res[_R_STEER_Y] = 0.0
-    if pm <= 0 or vm <= 0:
+    if not _begin(res, pm, vm):
         return
     area_v = f32(vs[0, _AREA])
     half_pi = f32(math.pi) * f32(0.5)
@@ -142,10 +192,7 @@ def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
         return
     bx = f32(ps[best, _BX])
     by = f32(ps[best, _BY])
-    res[_R_PHYS] = best
-    res[_R_VIRT] = 0
-    res[_R_STEER_X] = bx
-    res[_R_STEER_Y] = by
+    _steer(res, best, 0, bx, by)
     cx = f32(px)
     cy = f32(py)
     tx = (cx + bx) - cx
@@ -158,13 +205,12 @@ def decide_frame_f32(ps, pm, vs, vm, px, py, theta_p, delta, prm, res):
     side = -1.0 if signed_angle_f32(ux, uy, tx, ty) < 0.0 else 1.0
     dth = delta[2]
     if dth != 0.0:
-        toward = (dth > 0.0) == (side > 0.0)
-        res[_R_ROT] = f32(prm[_P_ROT_TOWARD] if toward else prm[_P_ROT_AWAY])
+        res[_R_ROT] = f32(_rotation_gain(prm, dth, side))
     elif delta[0] != 0.0 or delta[1] != 0.0:
-        res[_R_CURV] = side * prm[_P_CURV_F32]
+        res[_R_CURV] = side * prm.curvature_f32_rad_per_s
         g = f32(ps[0, _LENGTH]) / f32(vs[0, _LENGTH])
-        lo = f32(prm[_P_TRANS_MIN])
-        hi = f32(prm[_P_TRANS_MAX])
+        lo = f32(prm.min_translation_gain)
+        hi = f32(prm.max_translation_gain)
         if not g > lo:  # math::clamp = min(max(g, lo), hi) with their ternaries
             g = lo
         if not g < hi:
@@ -231,14 +277,7 @@ def decide_frame(ps, pm, vs, vm, theta_p, theta_v, delta, prm, res):
     ``_R_*`` layout): the three gains, the matched physical and active virtual row (−1 if none)
     and the unit steering direction. No slice on either side: no redirection.
     """
-    res[_R_ROT] = 1.0
-    res[_R_TRANS] = 1.0
-    res[_R_CURV] = 0.0
-    res[_R_PHYS] = -1.0
-    res[_R_VIRT] = -1.0
-    res[_R_STEER_X] = 0.0
-    res[_R_STEER_Y] = 0.0
-    if pm <= 0 or vm <= 0:
+    if not _begin(res, pm, vm):
         return
     phx, phy = math.cos(theta_p), math.sin(theta_p)
     # active virtual slice: the one most aligned with the virtual heading
@@ -246,127 +285,129 @@ def decide_frame(ps, pm, vs, vm, theta_p, theta_v, delta, prm, res):
     area_v = vs[v0, _AREA]
     # eligible physical slices: offset within 90° (inclusive by default); if none is, all are;
     # the least area difference wins, then the least offset, then the first row
-    strict = prm[_P_ELIGIBILITY] != 0.0
+    strict = prm.strict_eligibility
     best = _matching_slice(ps, pm, area_v, phx, phy, strict, True)
     if best < 0:
         best = _matching_slice(ps, pm, area_v, phx, phy, strict, False)
     bx = ps[best, _BX]
     by = ps[best, _BY]
-    res[_R_PHYS] = best
-    res[_R_VIRT] = v0
-    res[_R_STEER_X] = bx
-    res[_R_STEER_Y] = by
+    _steer(res, best, v0, bx, by)
     # side of the steering direction relative to the physical heading; exactly ahead = left
     side = -1.0 if signed_angle(phx, phy, bx, by) < 0.0 else 1.0
     dth = delta[2]
     if dth != 0.0:  # turning frame: rotation gain only (docs/model.md#gains)
-        toward = (dth > 0.0) == (side > 0.0)
-        res[_R_ROT] = prm[_P_ROT_TOWARD] if toward else prm[_P_ROT_AWAY]
+        res[_R_ROT] = _rotation_gain(prm, dth, side)
     elif delta[0] != 0.0 or delta[1] != 0.0:  # walking frame: full curvature + translation
-        res[_R_CURV] = side * prm[_P_CURV]
-        if prm[_P_TRANSLATION] == 0.0:
-            lp, lv = ps[_least_offset(ps, pm, phx, phy), _LENGTH], vs[v0, _LENGTH]
-        else:
+        res[_R_CURV] = side * prm.curvature_rad_per_s
+        if prm.matched_translation:
             lp, lv = ps[best, _LENGTH], vs[v0, _LENGTH]
-        g = lp / lv if lv > 0.0 else prm[_P_TRANS_MAX]
-        res[_R_TRANS] = min(max(g, prm[_P_TRANS_MIN]), prm[_P_TRANS_MAX])
+        else:
+            lp, lv = ps[_least_offset(ps, pm, phx, phy), _LENGTH], vs[v0, _LENGTH]
+        hi = prm.max_translation_gain
+        g = lp / lv if lv > 0.0 else hi
+        res[_R_TRANS] = min(max(g, prm.min_translation_gain), hi)
+
+
+class PolygonScene(NamedTuple):
+    """One environment for :func:`vispoly_kernel`: ``segs`` (B, M, 4) with the first ``n`` used
+    and the first ``n_static`` static (moving obstacles at their current place), its index and
+    workspace (:func:`walker.geometry.visindex.engine_index`; queried only when the kernel's
+    switch for it is True), and caller-owned scratch: the sweep's workspace ``fw``, ``iw``, the
+    polygon ``ring`` and the slice ``rows``."""
+
+    segs: np.ndarray
+    n: int
+    n_static: int
+    ix: IndexArrays
+    ws: IndexWorkspace
+    fw: np.ndarray
+    iw: np.ndarray
+    ring: np.ndarray
+    rows: np.ndarray
+
+
+class VisPolyArrays(NamedTuple):
+    """:func:`vispoly_kernel`'s arrays; ``res`` is the ``_R_*`` scratch of one decision."""
+
+    obs: ObservedArrays
+    physical: PolygonScene
+    virtual: PolygonScene
+    res: np.ndarray
+    gains: GainArrays
 
 
 @njit(cache=True, inline="always")
-def _polygon_slices(x, y, heading, segs, n, n_static, use, ix, ws, fw, iw, ring, rows, prm, f32):
+def _polygon_slices(x, y, heading, segs, sc, use, prm, f32):
+    """The slice rows of the visibility polygon of ``(x, y)`` for ``heading`` in ``sc`` (a
+    :class:`PolygonScene`, ``segs`` its slot's edges) into ``sc.rows``; their number."""
     # `use is not None` is decided at compile time when use is None (inlined, the test is on
     # vispoly_kernel's own argument): small worlds then compile neither branch of the engine
     if use is not None and use:
-        k = engine_visibility(x, y, use, ix, ws, segs, n, n_static, ring, fw, iw)
+        k = engine_visibility(x, y, use, sc.ix, sc.ws, segs, sc.n, sc.n_static, sc.ring, sc.fw,
+                              sc.iw)
     else:  # the sweep, without handing the index tuples on (a measurable cost per call)
-        k = visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
+        k = visibility_kernel_ws(x, y, segs, sc.n, sc.n_static, sc.ring, sc.fw, sc.iw)
     if k <= 0:  # outside the free space (cannot happen for a legal pose) or ring overflow
         return 0
     if f32 is not None and f32:  # the authors' float32 rows, re-sorted from the float64 order
-        m = slices_kernel(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
-                          prm[_P_MIN_ANGLE], rows)
-        _slices_f32(rows, m, x, y, heading)
+        m = slices_kernel(sc.ring, k, x, y, heading, prm.bisector, prm.narrow,
+                          prm.min_slice_angle_rad, sc.rows)
+        _slices_f32(sc.rows, m, x, y, heading)
         return m
     # decide_frame needs neither sorted rows nor every offset (it breaks ties as the sorted
     # order would and computes the offsets the cosines cannot decide)
-    return slice_rows(ring, k, x, y, heading, int(prm[_P_BISECTOR]), int(prm[_P_NARROW]),
-                      prm[_P_MIN_ANGLE], rows, True)
+    return slice_rows(sc.ring, k, x, y, heading, prm.bisector, prm.narrow,
+                      prm.min_slice_angle_rad, sc.rows, True)
 
 
 @njit(cache=True)
-def vispoly_kernel(decide, phys, virt, delta, psegs, pn, pns, vsegs, vn, vns, prm, f32,
-                   puse, pix, pws, pfw, piw, pring, prows, vuse, vix, vws, vfw, viw, vring, vrows,
-                   res, g_rot, g_trans, g_curv):
+def vispoly_kernel(a, prm, f32, puse, vuse):
     """Vis-Poly's gains for every slot with ``decide[b]``; other slots are left untouched.
 
-    ``phys``, ``virt`` (B, 3) are the pre-update poses, ``delta`` (B, 3) the virtual entry deltas,
-    ``psegs`` / ``vsegs`` (B, M, 4) each slot's edges with ``pn`` / ``vn`` used and the first
-    ``pns`` / ``vns`` static (moving obstacles at their current place). ``f32``: True computes the
-    slices and gains in the authors' float32 (``simulation.arithmetic: authors``), None in float64
-    (None rather than False: numba prunes ``f32 is not None`` at compile time for a None-typed
-    argument, so float64 runs never compile the float32 code). ``puse, pix, pws`` /
-    ``vuse, vix, vws`` switch each environment's polygons to :mod:`walker.geometry.visindex`
-    (:func:`~walker.geometry.visindex.engine_index`: big worlds only, the same rings; ``None``:
-    the sweeps, and the index's kernels are not compiled). The remaining arrays are caller-owned
-    scratch (workspace, ring, slice rows per environment, ``res``).
+    ``a`` is a :class:`VisPolyArrays`: the observation's pre-update poses and virtual entry
+    deltas, each environment's :class:`PolygonScene`, the decision's scratch and the output
+    gains; ``prm`` a :class:`VisPolyParams`. ``f32``: True computes the slices and gains in the
+    authors' float32 (``simulation.arithmetic: authors``), None in float64 (None rather than
+    False: numba prunes ``f32 is not None`` at compile time for a None-typed argument, so float64
+    runs never compile the float32 code). ``puse`` / ``vuse`` switch each environment's polygons
+    to :mod:`walker.geometry.visindex` (:func:`~walker.geometry.visindex.engine_index`: big
+    worlds only, the same rings; ``None``: the sweeps, and the index's kernels are not compiled).
     """
+    decide, _, phys, virt, delta = a.obs
+    ps = a.physical
+    vs = a.virtual
+    res = a.res
+    g = a.gains
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
-        pm = _polygon_slices(phys[b, 0], phys[b, 1], phys[b, 2], psegs[b], pn, pns, puse, pix,
-                             pws, pfw, piw, pring, prows, prm, f32)
-        vm = _polygon_slices(virt[b, 0], virt[b, 1], virt[b, 2], vsegs[b], vn, vns, vuse, vix,
-                             vws, vfw, viw, vring, vrows, prm, f32)
+        pm = _polygon_slices(phys[b, 0], phys[b, 1], phys[b, 2], ps.segs[b], ps, puse, prm, f32)
+        vm = _polygon_slices(virt[b, 0], virt[b, 1], virt[b, 2], vs.segs[b], vs, vuse, prm, f32)
         if f32 is not None and f32:  # pruned at compile time when None
-            decide_frame_f32(prows, pm, vrows, vm, phys[b, 0], phys[b, 1], phys[b, 2], delta[b],
-                             prm, res)
+            decide_frame_f32(ps.rows, pm, vs.rows, vm, phys[b, 0], phys[b, 1], phys[b, 2],
+                             delta[b], prm, res)
         else:
-            decide_frame(prows, pm, vrows, vm, phys[b, 2], virt[b, 2], delta[b], prm, res)
-        g_rot[b] = res[_R_ROT]
-        g_trans[b] = res[_R_TRANS]
-        g_curv[b] = res[_R_CURV]
+            decide_frame(ps.rows, pm, vs.rows, vm, phys[b, 2], virt[b, 2], delta[b], prm, res)
+        g.rotation[b] = res[_R_ROT]
+        g.translation[b] = res[_R_TRANS]
+        g.curvature_rad_per_s[b] = res[_R_CURV]
 
 
 class VisPolyState(NamedTuple):
     """:func:`vispoly_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
 
-    decide: np.ndarray
-    phys: np.ndarray
-    virt: np.ndarray
-    delta: np.ndarray
-    psegs: np.ndarray
-    pn: int
-    pns: int
-    vsegs: np.ndarray
-    vn: int
-    vns: int
-    prm: np.ndarray
+    arrays: VisPolyArrays
+    prm: VisPolyParams
     f32: bool | None
     puse: bool | None
-    pix: Any
-    pws: Any
-    pfw: np.ndarray
-    piw: np.ndarray
-    pring: np.ndarray
-    prows: np.ndarray
     vuse: bool | None
-    vix: Any
-    vws: Any
-    vfw: np.ndarray
-    viw: np.ndarray
-    vring: np.ndarray
-    vrows: np.ndarray
-    res: np.ndarray
-    g_rot: np.ndarray
-    g_trans: np.ndarray
-    g_curv: np.ndarray
 
 
 @overload(compiled_decide)
 def _compiled_decide(state):
     if isinstance(state, types.BaseNamedTuple) and state.instance_class is VisPolyState:
         def impl(state):
-            vispoly_kernel(*state)
+            vispoly_kernel(state.arrays, state.prm, state.f32, state.puse, state.vuse)
         return impl
     return None
 
@@ -386,6 +427,11 @@ class _Scratch:
         cap = max(int(max_vertices(n, n_static)), 1)
         self.ring = np.empty((cap, 2))
         self.rows = np.empty((cap, SLICE_COLUMNS))
+
+    def scene(self, view: EnvView) -> PolygonScene:
+        """The kernel's view of the environment ``view`` with these buffers."""
+        return PolygonScene(view.segs, view.n_segs, view.n_static_segs, self.ix, self.ws, self.fw,
+                            self.iw, self.ring, self.rows)
 
 
 class VisPoly(BaseController):
@@ -436,10 +482,7 @@ class VisPoly(BaseController):
         Param(name="toward_rotation_gain", default=MAX_ROTATION_GAIN, kind=float, low=0.0, low_open=True,
               cite="docs/model.md#vispoly; paper §GetRedirectionGains",
               doc="rotation gain when turning toward v_o"),
-        Param(name="min_translation_gain", default=MIN_TRANSLATION_GAIN, kind=float, low=0.0, low_open=True,
-              cite="docs/model.md#thresholds", doc="lower clamp of the slice-length ratio"),
-        Param(name="max_translation_gain", default=MAX_TRANSLATION_GAIN, kind=float, low=0.0, low_open=True,
-              cite="docs/model.md#thresholds", doc="upper clamp of the slice-length ratio"),
+        *translation_clamps("the slice-length ratio", "docs/model.md#thresholds"),
         Param(name="curvature_radius_m", default=CURVATURE_RADIUS_M, kind=float, low=0.0, low_open=True,
               unit="m", cite="docs/model.md#thresholds (7.5 m → 7.6394 °/s); docs/differences.md#vispoly",
               doc="curvature is always at full strength, 1/radius rad/s toward v_o"),
@@ -463,7 +506,7 @@ class VisPoly(BaseController):
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
-        self._prm = packed_params(self.params)
+        self._prm = VisPolyParams.of(self.params)
         self._res = np.zeros(_N_R)
         self._scratch: tuple[_Scratch, _Scratch] | None = None
         self._f32: bool | None = None  # vispoly_kernel's f32: True, or None for float64
@@ -484,11 +527,11 @@ class VisPoly(BaseController):
                     f"authors' code in their float32; {', '.join(changed)} other than the "
                     "default (their code) has no such counterpart (use arithmetic: float64)")
             self._f32 = True
-            self._prm[_P_CURV_F32] = float(curvature_rate_f32(float(self.params["curvature_radius_m"])))
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
-        vispoly_kernel(*self.compiled_state(obs))
+        s = self.compiled_state(obs)
+        vispoly_kernel(s.arrays, s.prm, s.f32, s.puse, s.vuse)
         return self.gains
 
     def compiled_state(self, obs: Observation) -> VisPolyState:
@@ -497,29 +540,10 @@ class VisPoly(BaseController):
         if self._scratch is None or obs.n_slots != self.gains.rotation.shape[0]:
             raise ValueError(f"controller {self.name!r} is not bound to this observation's "
                              f"{obs.n_slots} slots; call bind(world, n_slots) first")
-        p, v, g = obs.physical, obs.virtual, self.gains
         sp, sv = self._scratch
-        return VisPolyState(obs.decide, obs.physical_pose, obs.virtual_pose, obs.virtual_delta,
-                            p.segs, p.n_segs, p.n_static_segs, v.segs, v.n_segs, v.n_static_segs,
-                            self._prm, self._f32, sp.use, sp.ix, sp.ws, sp.fw, sp.iw, sp.ring, sp.rows,
-                            sv.use, sv.ix, sv.ws, sv.fw, sv.iw, sv.ring, sv.rows, self._res,
-                            g.rotation, g.translation, g.curvature_rad_per_s)
-
-
-def packed_params(p) -> np.ndarray:
-    """The kernel's parameter vector from resolved :attr:`VisPoly.PARAMS` values."""
-    prm = np.zeros(_N_P)
-    prm[_P_ROT_AWAY] = p["away_rotation_gain"]
-    prm[_P_ROT_TOWARD] = p["toward_rotation_gain"]
-    prm[_P_TRANS_MIN] = p["min_translation_gain"]
-    prm[_P_TRANS_MAX] = p["max_translation_gain"]
-    prm[_P_CURV] = 1.0 / float(p["curvature_radius_m"])
-    prm[_P_MIN_ANGLE] = math.radians(float(p["min_slice_angle_deg"]))
-    prm[_P_BISECTOR] = BISECTOR_MODES.index(p["bisector"])
-    prm[_P_NARROW] = NARROW_MODES.index(p["narrow"])
-    prm[_P_TRANSLATION] = TRANSLATION_MODES.index(p["translation"])
-    prm[_P_ELIGIBILITY] = ELIGIBILITY_MODES.index(p["eligibility"])
-    return prm
+        arrays = VisPolyArrays(ObservedArrays.of(obs), sp.scene(obs.physical),
+                               sv.scene(obs.virtual), self._res, GainArrays.of(self.gains))
+        return VisPolyState(arrays, self._prm, self._f32, sp.use, sv.use)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -573,8 +597,9 @@ def explain_frame(world: World, physical_pose: Pose, virtual_pose: Pose, *,
         if k <= 0:
             space = "physical" if key == "p" else "virtual"
             raise ValueError(f"pose {tuple(pose)} is not in the {space} free space")
-        m = slices_kernel(s.ring, k, pose[0], pose[1], pose[2], int(ctrl._prm[_P_BISECTOR]),
-                          int(ctrl._prm[_P_NARROW]), ctrl._prm[_P_MIN_ANGLE], s.rows)
+        prm = ctrl._prm
+        m = slices_kernel(s.ring, k, pose[0], pose[1], pose[2], prm.bisector, prm.narrow,
+                          prm.min_slice_angle_rad, s.rows)
         out[key] = (s.ring[:k].copy(), s.rows[:m].copy(), pose)
     (pring, prows, ppose), (vring, vrows, vpose) = out["p"], out["v"]
     res = np.zeros(_N_R)

@@ -105,8 +105,7 @@ def test_vispoly_equal_area_slices_go_the_authors_way():
     world = make_world(env(box(-5, -5, 5, 5).tolist(), [box(2, 1, 3, 2), box(2, -2, 3, -1)]),
                        env(box(-10, -10, 10, 10).tolist()))
     px, py = -0.8, -0.3
-    prm = V.packed_params(V.VisPoly().params)
-    prm[V._P_CURV_F32] = 0.1
+    prm = V.VisPolyParams.of(V.VisPoly().params)._replace(curvature_f32_rad_per_s=0.1)
     virt = np.zeros((1, SLICE_COLUMNS))
     virt[0, V._AREA] = float(F(1.399))
     virt[0, V._LENGTH] = 1.0

@@ -201,8 +201,8 @@ def test_decision_needs_no_sorted_rows(phys, virt, theta_p, theta_v, strict, mat
             sort_rows(out, len(out), V._OFFSET)
         return out
 
-    prm = V.packed_params(VisPoly().params)
-    prm[V._P_ELIGIBILITY], prm[V._P_TRANSLATION] = strict, matched
+    prm = V.VisPolyParams.of(VisPoly().params)._replace(strict_eligibility=bool(strict),
+                                                         matched_translation=bool(matched))
     delta = np.array([0.0, 0.0, 0.1]) if turning else np.array([0.05, 0.0, 0.0])
     results = []
     for full in (False, True):
