@@ -29,6 +29,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
+from walker.controllers.common import GainArrays, ObservedArrays, start_slot
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
@@ -36,15 +37,13 @@ from walker.defaults import (
     MIN_TRANSLATION_GAIN,
 )
 from walker.geometry import signed_angle
-from walker.geometry.potential import CANDIDATE_STEP_M, GRADIENT_MODES, MOVING_MODES, FieldLayout, descent_at
+from walker.geometry.potential import GRADIENT_MODES, MOVING_MODES, FieldLayout, descent_at
 from walker.observation import Gains, Observation, compiled_decide
 from walker.params import Param
+from walker.resets.gradient import PotentialField
 from walker.world import World
 
 __all__ = ["APF"]
-
-_GAINS_PASUMI = 0
-_GAINS_OPENRDW = 1
 
 # OpenRDW ThomasAPF constants (ThomasAPF_Redirector.cs; increments of the virtual heading per turn)
 OPENRDW_ROTATION_TOWARD_INCREMENT = 0.20
@@ -77,39 +76,56 @@ def _openrdw_rotation(dth, toward, cap):
     return p / v, abs(p - v)
 
 
+class APFParams(NamedTuple):
+    """APF's parameters as its kernel takes them (from :attr:`APF.PARAMS`)."""
+
+    openrdw: bool
+    """``gains="openrdw"``: OpenRDW's ThomasAPF rule (else the authors' ``apf_grad``)."""
+    rotation_toward: float
+    rotation_away: float
+    curvature_rad_per_s: float
+    translation_against: float
+    dt: float
+    """The world's timestep (s)."""
+
+
+class APFArrays(NamedTuple):
+    """:func:`_apf_kernel`'s arrays: the observation, the physical potential and the gains."""
+
+    obs: ObservedArrays
+    field: PotentialField
+    gains: GainArrays
+
+
 @njit(cache=True)
-def _apf_kernel(decide, phys, delta, segs, n_segs, ring_xy, ring_off, n_rings, obj_start,
-                obj_kind, first_moving, centres, moving_mode, grad_mode, cand, step, iscr,
-                fscr, gains_mode, rot_toward, rot_away, curv_rate, trans_against, dt,
-                g_rot, g_trans, g_curv):
+def _apf_kernel(a, prm):
+    decide, _, phys, _, delta = a.obs
+    f = a.field
+    g_rot, g_trans, g_curv = a.gains
+    dt = prm.dt
     for b in range(decide.shape[0]):
-        if not decide[b]:
-            continue
-        g_rot[b] = 1.0
-        g_trans[b] = 1.0
-        g_curv[b] = 0.0
-        dth = delta[b, 2]
-        dpos = math.hypot(delta[b, 0], delta[b, 1])
-        if dth == 0.0 and dpos == 0.0:
+        redirect, dth, dpos = start_slot(decide, delta, a.gains, b)
+        if not redirect:
             continue
         px = phys[b, 0]
         py = phys[b, 1]
         hx = math.cos(phys[b, 2])
         hy = math.sin(phys[b, 2])
-        gx, gy, _ = descent_at(px, py, segs[b], n_segs, ring_xy[b], ring_off, n_rings, obj_start,
-                               obj_kind, first_moving, centres[b], moving_mode, grad_mode, cand,
-                               step, iscr, fscr)
+        gx, gy, _ = descent_at(px, py, f.segs[b], f.n_segs, f.ring_xy[b], f.ring_off, f.n_rings,
+                               f.obj_start, f.obj_kind, f.first_moving, f.centres[b],
+                               f.moving_mode, f.gradient_mode, f.cand, f.cand_step, f.iscr,
+                               f.fscr)
         phi = signed_angle(hx, hy, gx, gy)
         against = hx * gx + hy * gy < 0.0
-        if gains_mode == _GAINS_PASUMI:
+        if not prm.openrdw:
             right = phi < 0.0  # φ = 0 (ahead, behind, or no direction) counts as left
             if dth != 0.0:
                 toward = (dth > 0.0) != right
-                g_rot[b] = rot_toward if toward else rot_away
+                g_rot[b] = prm.rotation_toward if toward else prm.rotation_away
             elif dpos != 0.0:
-                g_curv[b] = -curv_rate if right else curv_rate
+                g_curv[b] = -prm.curvature_rad_per_s if right else prm.curvature_rad_per_s
                 if against:
-                    g_trans[b] = trans_against
+                    g_trans[b] = prm.translation_against
         else:
             right = phi <= 0.0  # Unity's sign(0) = +1: a tie counts as "clockwise" (right)
             gt = 1.0 / (1.0 + OPENRDW_TRANSLATION_INCREMENT) if against else 1.0
@@ -132,14 +148,15 @@ def _apf_kernel(decide, phys, delta, segs, n_segs, ring_xy, ring_off, n_rings, o
 class APFState(NamedTuple):
     """:func:`_apf_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
 
-    args: tuple
+    arrays: APFArrays
+    prm: APFParams
 
 
 @overload(compiled_decide)
 def _compiled_decide(state):
     if isinstance(state, types.BaseNamedTuple) and state.instance_class is APFState:
         def impl(state):
-            _apf_kernel(*state.args)
+            _apf_kernel(state.arrays, state.prm)
         return impl
     return None
 
@@ -180,30 +197,23 @@ class APF(BaseController):
     def bind(self, world: World, n_slots: int) -> None:
         super().bind(world, n_slots)
         self._layout = FieldLayout.from_env(world.physical)
-        self._iscr, self._fscr = self._layout.scratch()
+        self._scratch = self._layout.scratch()
         p = self.params
-        self._grad = GRADIENT_MODES[str(p["gradient"])]
-        self._moving = MOVING_MODES[str(p["moving"])]
-        self._gmode = _GAINS_PASUMI if p["gains"] == "pasumi" else _GAINS_OPENRDW
-        self._curv = math.radians(float(p["curvature_deg_per_s"]))
-        self._dt = world.user.timestep_s
+        self._prm = APFParams(p["gains"] == "openrdw", float(p["rotation_toward"]),
+                              float(p["rotation_away"]),
+                              math.radians(float(p["curvature_deg_per_s"])),
+                              float(p["translation_against"]), float(world.user.timestep_s))
 
     def decide(self, obs: Observation) -> Gains:
-        _apf_kernel(*self.compiled_state(obs).args)
+        s = self.compiled_state(obs)
+        _apf_kernel(s.arrays, s.prm)
         return self.gains
 
     def compiled_state(self, obs: Observation) -> APFState:
         """:func:`_apf_kernel`'s arguments over ``obs`` (see
         :func:`walker.observation.compiled_decide`)."""
-        env = obs.physical
-        lay = self._layout
-        g = self.gains
         p = self.params
-        return APFState((obs.decide, obs.physical_pose, obs.virtual_delta, env.segs, env.n_segs,
-                    env.ring_xy, env.ring_off, env.n_rings, lay.obj_start, lay.obj_kind,
-                    lay.first_moving, env.moving_centres, self._moving, self._grad, lay.cand,
-                    CANDIDATE_STEP_M, self._iscr, self._fscr, self._gmode,
-                    float(p["rotation_toward"]), float(p["rotation_away"]), self._curv,
-                    float(p["translation_against"]), self._dt, g.rotation, g.translation,
-                    g.curvature_rad_per_s))
-
+        field = PotentialField.of(obs.physical, self._layout, self._scratch, str(p["gradient"]),
+                                  str(p["moving"]))
+        return APFState(APFArrays(ObservedArrays.of(obs), field, GainArrays.of(self.gains)),
+                        self._prm)

@@ -10,15 +10,17 @@ a field.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from walker.defaults import MAX_TRANSLATION_GAIN, MIN_TRANSLATION_GAIN
 from walker.observation import Gains, Observation
 from walker.params import Param
 
-__all__ = ["ObservedArrays", "GainArrays", "translation_clamps"]
+__all__ = ["ObservedArrays", "GainArrays", "start_slot", "translation_clamps"]
 
 
 class ObservedArrays(NamedTuple):
@@ -47,6 +49,21 @@ class GainArrays(NamedTuple):
     @classmethod
     def of(cls, gains: Gains) -> GainArrays:
         return cls(gains.rotation, gains.translation, gains.curvature_rad_per_s)
+
+
+@njit(cache=True, inline="always")
+def start_slot(decide, delta, out, b):
+    """The start of a rule that redirects only a frame that turns or moves: does slot ``b``
+    decide this frame (its gains in ``out``, a :class:`GainArrays`, are then set to the identity)
+    and does its virtual entry ``delta[b]`` turn or move? ``(redirect, dθ, |Δp|)``."""
+    if not decide[b]:
+        return False, 0.0, 0.0
+    out.rotation[b] = 1.0
+    out.translation[b] = 1.0
+    out.curvature_rad_per_s[b] = 0.0
+    dth = delta[b, 2]
+    dpos = math.hypot(delta[b, 0], delta[b, 1])
+    return dth != 0.0 or dpos != 0.0, dth, dpos
 
 
 def translation_clamps(ratio: str, cite: str) -> tuple[Param, Param]:

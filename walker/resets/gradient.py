@@ -16,27 +16,82 @@ is undefined (a zero analytic gradient, measure zero) falls back to a half turn 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from walker.geometry import closest_point_on_segment, nearest_object
 from walker.geometry.potential import CANDIDATE_STEP_M, GRADIENT_MODES, MOVING_MODES, FieldLayout, descent_at
-from walker.observation import Observation
+from walker.observation import EnvView, Observation
 from walker.params import Param
 from walker.resets.base import ResetPolicy
 from walker.world import World
 
-__all__ = ["R2G", "SFR2G"]
+__all__ = ["R2G", "SFR2G", "PotentialField"]
 
-_TO_POINT = 0
-_GRADIENT_AT_POINT = 1
+
+
+class PotentialField(NamedTuple):
+    """The physical potential U of a batch as :func:`walker.geometry.potential.descent_at` takes
+    it (the R2G policies and the APF controller): each slot's edges ``segs`` (B, M, 4), rings
+    ``ring_xy`` (B, R, 2) and moving centres ``centres`` (B, K, 2) at their current place, the
+    environment's :class:`~walker.geometry.potential.FieldLayout`, the modes' kernel codes and
+    the layout's scratch."""
+
+    segs: np.ndarray
+    n_segs: int
+    ring_xy: np.ndarray
+    ring_off: np.ndarray
+    n_rings: int
+    obj_start: np.ndarray
+    obj_kind: np.ndarray
+    first_moving: int
+    centres: np.ndarray
+    moving_mode: int
+    """:data:`walker.geometry.potential.MOVING_MODES` code."""
+    gradient_mode: int
+    """:data:`walker.geometry.potential.GRADIENT_MODES` code."""
+    cand: np.ndarray
+    cand_step: float
+    iscr: np.ndarray
+    fscr: np.ndarray
+
+    @classmethod
+    def of(cls, view: EnvView, layout: FieldLayout, scratch: tuple[np.ndarray, np.ndarray],
+           gradient: str, moving: str) -> PotentialField:
+        """``view``'s field with ``layout`` (its environment's) and ``layout.scratch()``."""
+        iscr, fscr = scratch
+        return cls(view.segs, view.n_segs, view.ring_xy, view.ring_off, view.n_rings,
+                   layout.obj_start, layout.obj_kind, layout.first_moving, view.moving_centres,
+                   MOVING_MODES[moving], GRADIENT_MODES[gradient], layout.cand,
+                   CANDIDATE_STEP_M, iscr, fscr)
+
+
+class _Descent(NamedTuple):
+    """How R2G / SFR2G turn the descent into a direction (see the module docstring)."""
+
+    steps: int
+    """Greedy steps before facing (0: R2G, the descent at p)."""
+    step_m: float
+    to_point: bool
+    """Face the stepped point (else the descent there)."""
+    wall_fallback: bool
+
+
+@njit(cache=True, inline="always")
+def _descent(f, b, x, y):
+    """``descent_at`` of slot ``b``'s field ``f`` at ``(x, y)``: ``(gx, gy, k)``."""
+    return descent_at(x, y, f.segs[b], f.n_segs, f.ring_xy[b], f.ring_off, f.n_rings,
+                      f.obj_start, f.obj_kind, f.first_moving, f.centres[b], f.moving_mode,
+                      f.gradient_mode, f.cand, f.cand_step, f.iscr, f.fscr)
 
 
 @njit(cache=True)
-def _gradient_kernel(slots, phys, segs, seg_obj, n_segs, ring_xy, ring_off, n_rings, obj_start,
-                     obj_kind, first_moving, centres, moving_mode, grad_mode, cand, cand_step,
-                     iscr, fscr, n_steps, step_m, heading_mode, wall_fallback, out):
+def _gradient_kernel(slots, phys, f, seg_obj, rule, out):
+    """The direction of each slot of ``slots`` into ``out`` (``f`` a :class:`PotentialField`,
+    ``rule`` a :class:`_Descent`)."""
+    segs = f.segs
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
@@ -45,28 +100,22 @@ def _gradient_kernel(slots, phys, segs, seg_obj, n_segs, ring_xy, ring_off, n_ri
         qy = py
         gx = 0.0
         gy = 0.0
-        if n_steps == 0:
-            gx, gy, _ = descent_at(px, py, segs[b], n_segs, ring_xy[b], ring_off, n_rings,
-                                   obj_start, obj_kind, first_moving, centres[b], moving_mode,
-                                   grad_mode, cand, cand_step, iscr, fscr)
+        if rule.steps == 0:
+            gx, gy, _ = _descent(f, b, px, py)
         else:
-            for _s in range(n_steps):
-                sx, sy, _ = descent_at(qx, qy, segs[b], n_segs, ring_xy[b], ring_off, n_rings,
-                                       obj_start, obj_kind, first_moving, centres[b],
-                                       moving_mode, grad_mode, cand, cand_step, iscr, fscr)
+            for _s in range(rule.steps):
+                sx, sy, _ = _descent(f, b, qx, qy)
                 if sx == 0.0 and sy == 0.0:
                     break
-                qx += step_m * sx
-                qy += step_m * sy
-            if heading_mode == _TO_POINT:
+                qx += rule.step_m * sx
+                qy += rule.step_m * sy
+            if rule.to_point:
                 gx = qx - px
                 gy = qy - py
             else:
-                gx, gy, _ = descent_at(qx, qy, segs[b], n_segs, ring_xy[b], ring_off, n_rings,
-                                       obj_start, obj_kind, first_moving, centres[b],
-                                       moving_mode, grad_mode, cand, cand_step, iscr, fscr)
-        if wall_fallback:
-            _, s, _ = nearest_object(px, py, segs[b], seg_obj, n_segs)
+                gx, gy, _ = _descent(f, b, qx, qy)
+        if rule.wall_fallback:
+            _, s, _ = nearest_object(px, py, segs[b], seg_obj, f.n_segs)
             qx, qy = closest_point_on_segment(px, py, segs[b, s, 0], segs[b, s, 1],
                                               segs[b, s, 2], segs[b, s, 3])
             nx = px - qx
@@ -100,20 +149,15 @@ class _GradientReset(ResetPolicy):
     def bind(self, world: World, n_slots: int) -> None:
         super().bind(world, n_slots)
         self._layout = FieldLayout.from_env(world.physical)
-        self._iscr, self._fscr = self._layout.scratch()
+        self._scratch = self._layout.scratch()
 
-    def _run(self, obs: Observation, slots: np.ndarray, n_steps: int, step_m: float,
-             heading_mode: int) -> np.ndarray:
+    def _run(self, obs: Observation, slots: np.ndarray, rule: _Descent) -> np.ndarray:
         p = obs.physical
-        lay = self._layout
         out = np.empty((len(slots), 2))
-        _gradient_kernel(np.asarray(slots, dtype=np.int64), obs.physical_pose, p.segs,
-                         p.seg_obj, p.n_segs, p.ring_xy, p.ring_off, p.n_rings, lay.obj_start,
-                         lay.obj_kind, lay.first_moving, p.moving_centres,
-                         MOVING_MODES[str(self.params["moving"])],
-                         GRADIENT_MODES[str(self.params["gradient"])], lay.cand,
-                         CANDIDATE_STEP_M, self._iscr, self._fscr, n_steps, step_m,
-                         heading_mode, bool(self.params["wall_fallback"]), out)
+        field = PotentialField.of(p, self._layout, self._scratch, str(self.params["gradient"]),
+                                  str(self.params["moving"]))
+        _gradient_kernel(np.asarray(slots, dtype=np.int64), obs.physical_pose, field, p.seg_obj,
+                         rule, out)
         return out
 
 
@@ -124,7 +168,7 @@ class R2G(_GradientReset):
     PARAMS = dict(_COMMON)
 
     def directions(self, obs: Observation, slots: np.ndarray) -> np.ndarray:
-        return self._run(obs, slots, 0, 0.0, _TO_POINT)
+        return self._run(obs, slots, _Descent(0, 0.0, True, bool(self.params["wall_fallback"])))
 
 
 class SFR2G(_GradientReset):
@@ -144,6 +188,6 @@ class SFR2G(_GradientReset):
     }
 
     def directions(self, obs: Observation, slots: np.ndarray) -> np.ndarray:
-        mode = _TO_POINT if self.params["heading"] == "to_point" else _GRADIENT_AT_POINT
-        return self._run(obs, slots, int(self.params["steps"]), float(self.params["step_m"]),
-                         mode)
+        p = self.params
+        return self._run(obs, slots, _Descent(int(p["steps"]), float(p["step_m"]),
+                                              p["heading"] == "to_point", bool(p["wall_fallback"])))
