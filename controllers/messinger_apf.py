@@ -24,16 +24,18 @@ Reset: ``apf``, toward the same force (OpenRDW's ``APF_Resetter``).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-import numpy as np
 from numba import njit
 
 from walker.controllers.base import BaseController, param_table
+from walker.controllers.common import GainArrays, ObservedArrays, start_slot
 from walker.defaults import CURVATURE_RADIUS_M
 from walker.geometry import clearance, signed_angle
 from walker.geometry.forces import messinger_force
 from walker.observation import Gains, Observation
 from walker.params import Param
+from walker.resets.apf import ForceField, ForceParams, force_edges
 from walker.world import World
 
 __all__ = ["MessingerAPF"]
@@ -52,37 +54,58 @@ def _rotation_gain(dth, toward, k_toward, k_away, cap):
     return (v - min(v - v / (1.0 + k_away), cap)) / v
 
 
+class MessingerParams(NamedTuple):
+    """The steering constants of :class:`MessingerAPF` (angles in rad, rates in rad/s)."""
+
+    curvature_radius_m: float
+    proximity_rate: float
+    curvature_cap: float
+    rotation_cap: float
+    rotation_toward: float
+    rotation_away: float
+    dt: float
+    """The world's timestep (s)."""
+
+
+class MessingerArrays(NamedTuple):
+    """:func:`_kernel`'s arrays; the first ``n_static`` edges of the field's are static."""
+
+    obs: ObservedArrays
+    field: ForceField
+    n_static: int
+    gains: GainArrays
+
+
 @njit(cache=True)
-def _kernel(decide, phys, delta, segs, n_edges, n_static, others, present, prm, dt,
-            g_rot, g_trans, g_curv):
-    c_w, lam, gamma, piece, radius, m_rate, c_cap, r_cap, k_toward, k_away = (
-        prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7], prm[8], prm[9])
+def _kernel(a, prm):
+    decide, _, phys, _, delta = a.obs
+    f = a.field
+    c = f.force
+    g = a.gains
+    radius = prm.curvature_radius_m
+    dt = prm.dt
     for b in range(decide.shape[0]):
-        if not decide[b]:
-            continue
-        g_rot[b] = 1.0
-        g_trans[b] = 1.0
-        g_curv[b] = 0.0
-        dth = delta[b, 2]
-        dpos = math.hypot(delta[b, 0], delta[b, 1])
-        if dth == 0.0 and dpos == 0.0:
+        redirect, dth, dpos = start_slot(decide, delta, g, b)
+        if not redirect:
             continue
         px = phys[b, 0]
         py = phys[b, 1]
-        fx, fy = messinger_force(px, py, phys[b, 2], segs[b], n_edges, others[b], present[b],
-                                 c_w, lam, gamma, piece)
+        fx, fy = messinger_force(px, py, phys[b, 2], f.segs[b], f.n_edges, f.others[b],
+                                 f.present[b], c.wall_weight, c.wall_exponent, c.user_exponent,
+                                 c.piece_m)
         phi = signed_angle(math.cos(phys[b, 2]), math.sin(phys[b, 2]), fx, fy)
         side = 1.0 if phi > 0.0 else -1.0  # Unity's sign(0) = +1 in OpenRDW: a tie is "right"
         if dth != 0.0:
             toward = (dth > 0.0) == (side > 0.0)
-            g_rot[b] = _rotation_gain(dth, toward, k_toward, k_away, r_cap * dt)
+            g.rotation[b] = _rotation_gain(dth, toward, prm.rotation_toward, prm.rotation_away,
+                                           prm.rotation_cap * dt)
         else:
             rate = dpos / dt / radius
-            m = clearance(px, py, segs[b], n_static)
+            m = clearance(px, py, f.segs[b], a.n_static)
             if m < radius:
                 t = 1.0 - m / radius
-                rate = (1.0 - t) * rate + t * m_rate
-            g_curv[b] = side * min(rate, c_cap)
+                rate = (1.0 - t) * rate + t * prm.proximity_rate
+            g.curvature_rad_per_s[b] = side * min(rate, prm.curvature_cap)
 
 
 class MessingerAPF(BaseController):
@@ -127,24 +150,18 @@ class MessingerAPF(BaseController):
     def bind(self, world: World, n_slots: int) -> None:
         """Fix the constants for ``world``; the edges exclude other users' bodies."""
         super().bind(world, n_slots)
-        env = world.physical
-        bodies = int(env.moving_sides[len(env.moving_obstacles) - env.n_users_bodies:].sum())
-        self._n_edges = env.n_segs - bodies
-        self._n_static = env.n_static_segs
-        self._dt = world.user.timestep_s
+        self._n_edges = force_edges(world.physical)
+        self._n_static = world.physical.n_static_segs
         p = self.params
-        self._prm = np.array([
-            p["wall_weight"], p["wall_exponent"], p["user_exponent"], p["piece_m"],
-            p["curvature_radius_m"], math.radians(p["proximity_rate_deg_per_s"]),
-            math.radians(p["curvature_cap_deg_per_s"]), math.radians(p["rotation_cap_deg_per_s"]),
-            p["rotation_toward"], p["rotation_away"]])
-        self._none = (np.zeros((n_slots, 0, 3)), np.zeros((n_slots, 0), dtype=np.bool_))
+        self._force = ForceParams.of(p)
+        rad = math.radians
+        self._prm = MessingerParams(
+            float(p["curvature_radius_m"]), rad(p["proximity_rate_deg_per_s"]),
+            rad(p["curvature_cap_deg_per_s"]), rad(p["rotation_cap_deg_per_s"]),
+            float(p["rotation_toward"]), float(p["rotation_away"]), float(world.user.timestep_s))
 
     def decide(self, obs: Observation) -> Gains:
-        others, present = ((obs.others_pose, obs.others_present)
-                           if obs.others_pose is not None else self._none)
-        g = self.gains
-        _kernel(obs.decide, obs.physical_pose, obs.virtual_delta, obs.physical.segs,
-                self._n_edges, self._n_static, others, present, self._prm, self._dt,
-                g.rotation, g.translation, g.curvature_rad_per_s)
-        return g
+        field = ForceField.of(obs, self._n_edges, self._force)
+        _kernel(MessingerArrays(ObservedArrays.of(obs), field, self._n_static,
+                                GainArrays.of(self.gains)), self._prm)
+        return self.gains
