@@ -17,6 +17,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
+from walker.controllers.common import GainArrays, ObservedArrays
 from walker.defaults import MIN_TRANSLATION_GAIN
 from walker.geometry import signed_angle
 from walker.observation import Gains, Observation, compiled_decide
@@ -28,17 +29,62 @@ __all__ = ["S2C", "s2c_pasumi_kernel", "s2c_rdwt_kernel"]
 MODES = ("pasumi", "rdwt")
 CENTERS = CENTER_CHOICES
 
-# Packed parameter vectors (one array per call keeps the per-frame dispatch cheap).
-# pasumi
-_A_CX, _A_CY, _A_BEARING, _A_TEMP_DIST, _A_TOWARD, _A_AWAY, _A_CURV = 0, 1, 2, 3, 4, 5, 6
-_A_DAMP_BEARING, _A_DAMP_DIST, _A_TRANS = 7, 8, 9
-_N_A = 10
-# rdwt
-_R_CX, _R_CY, _R_BEARING, _R_TEMP_DIST, _R_RADIUS, _R_TOWARD, _R_AWAY = 0, 1, 2, 3, 4, 5, 6
-_R_CURV_CAP, _R_ROT_CAP, _R_MOVE_THR, _R_ROT_THR, _R_SMOOTH = 7, 8, 9, 10, 11
-_R_DAMP_BEARING, _R_DAMP_DIST, _R_DT, _R_ORBIT, _R_ORBIT_NEAR = 12, 13, 14, 15, 16
-_R_TRANS, _R_TIE, _R_TIE_LEFT = 17, 18, 19
-_N_R = 20
+
+
+class PasumiParams(NamedTuple):
+    """``mode="pasumi"``'s parameters as :func:`s2c_pasumi_kernel` takes them (angles in rad,
+    curvature in rad/s)."""
+
+    cx: float
+    cy: float
+    bearing_threshold: float
+    temp_target_distance_m: float
+    rotation_gain_toward: float
+    rotation_gain_away: float
+    curvature: float
+    dampening_bearing: float
+    dampening_distance_m: float
+    translation_gain_away: float
+
+
+class RdwtParams(NamedTuple):
+    """``mode="rdwt"``'s parameters as :func:`s2c_rdwt_kernel` takes them (angles in rad, rates in
+    rad/s). With an orbit radius ``orbit_radius_m > 0`` the target is steer-to-orbit's (S2O,
+    :class:`walker.controllers.s2o.S2O`) instead of the centre."""
+
+    cx: float
+    cy: float
+    bearing_threshold: float
+    temp_target_distance_m: float
+    curvature_radius_m: float
+    rotation_toward: float
+    rotation_away: float
+    curvature_cap: float
+    rotation_cap: float
+    movement_threshold_mps: float
+    rotation_threshold: float
+    smoothing_factor: float
+    dampening_bearing: float
+    dampening_distance_m: float
+    dt: float
+    """The world's timestep (s)."""
+    orbit_radius_m: float
+    orbit_inside: float
+    """S2O: inside the orbit the target is this far around it from the user's side."""
+    translation_gain_away: float
+    tie: float
+    tie_left: bool
+    """A tie's temporary target goes left (else right)."""
+
+
+class RdwtMemory(NamedTuple):
+    """``mode="rdwt"``'s per-slot memory, updated in place: the smoothing memory ``phi_last``
+    (B,) (injected rotation of the last injecting frame, rad, CCW) and each slot's temporary
+    target ``temp_on`` (B,), ``temp_xy`` (B, 2) (physical frame)."""
+
+    phi_last: np.ndarray
+    temp_on: np.ndarray
+    temp_xy: np.ndarray
 
 
 @njit(cache=True, inline="always")
@@ -48,36 +94,32 @@ def _translation(hx, hy, gx, gy, away_gain):
     return away_gain if hx * gx + hy * gy < 0.0 else 1.0
 
 
+@njit(cache=True, inline="always")
+def _position_heading(phys, b):
+    """Slot ``b``'s physical position and unit heading ``(x, y, h_x, h_y)``."""
+    return phys[b, 0], phys[b, 1], math.cos(phys[b, 2]), math.sin(phys[b, 2])
+
+
 @njit(cache=True)
-def s2c_pasumi_kernel(decide, phys, delta, prm, g_rot, g_trans, g_curv):
+def s2c_pasumi_kernel(o, prm, out):
     """The authors' S2C (docs/model.md#s2c) for every slot with ``decide[b]``; others are untouched.
 
-    Parameters
-    ----------
-    decide : (B,) bool
-    phys : (B, 3) float64
-        Pre-update physical poses ``(x_m, y_m, heading_rad)``.
-    delta : (B, 3) float64
-        Virtual ``(dx_m, dy_m, dθ_rad)`` of the entry about to be consumed.
-    prm : (10,) float64
-        Packed parameters (see :class:`S2C`); angles in rad, curvature in rad/s.
-    g_rot, g_trans, g_curv : (B,) float64
-        Output gains (physical/virtual; curvature rad/s, + = left).
+    ``o``: the :class:`~walker.controllers.common.ObservedArrays` (pre-update physical poses,
+    virtual deltas); ``prm``: :class:`PasumiParams`; ``out``: the
+    :class:`~walker.controllers.common.GainArrays` (physical/virtual; curvature rad/s, + = left).
     """
-    cx = prm[_A_CX]
-    cy = prm[_A_CY]
+    decide, _, phys, _, delta = o
+    cx = prm.cx
+    cy = prm.cy
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
-        px = phys[b, 0]
-        py = phys[b, 1]
-        hx = math.cos(phys[b, 2])
-        hy = math.sin(phys[b, 2])
+        px, py, hx, hy = _position_heading(phys, b)
         # 1.-2. target: the centre, or 5 m to the side when it is more than 160° off (rebuilt
         # every frame; antiparallel gives 0, so a centre exactly behind counts as ahead)
         a_c = signed_angle(hx, hy, cx - px, cy - py)
-        if abs(a_c) > prm[_A_BEARING]:
-            dist = prm[_A_TEMP_DIST]
+        if abs(a_c) > prm.bearing_threshold:
+            dist = prm.temp_target_distance_m
             if a_c < 0.0:
                 tx = px + dist * hy  # right normal (h_y, -h_x)
                 ty = py - dist * hx
@@ -98,18 +140,18 @@ def s2c_pasumi_kernel(decide, phys, delta, prm, g_rot, g_trans, g_curv):
             # 4. turning frame: 1.35 toward the target, 0.81 away (β = 0 counts as left)
             left = beta >= 0.0
             toward = (dth > 0.0 and left) or (dth < 0.0 and not left)
-            rot = prm[_A_TOWARD] if toward else prm[_A_AWAY]
+            rot = prm.rotation_gain_toward if toward else prm.rotation_gain_away
         elif delta[b, 0] != 0.0 or delta[b, 1] != 0.0:
             # 5. walking frame: curvature toward the target, averaged linear dampening
             sign = -1.0 if beta < 0.0 else 1.0
             ab = abs(beta)
-            h_f = ab / prm[_A_DAMP_BEARING] if ab < prm[_A_DAMP_BEARING] else 1.0
-            r_f = d_t / prm[_A_DAMP_DIST] if d_t < prm[_A_DAMP_DIST] else 1.0
-            curv = sign * prm[_A_CURV] * 0.5 * (h_f + r_f)
-            trans = _translation(hx, hy, tx - px, ty - py, prm[_A_TRANS])
-        g_rot[b] = rot
-        g_trans[b] = trans
-        g_curv[b] = curv
+            h_f = ab / prm.dampening_bearing if ab < prm.dampening_bearing else 1.0
+            r_f = d_t / prm.dampening_distance_m if d_t < prm.dampening_distance_m else 1.0
+            curv = sign * prm.curvature * 0.5 * (h_f + r_f)
+            trans = _translation(hx, hy, tx - px, ty - py, prm.translation_gain_away)
+        out.rotation[b] = rot
+        out.translation[b] = trans
+        out.curvature_rad_per_s[b] = curv
 
 
 @njit(cache=True)
@@ -153,58 +195,42 @@ def _orbit_target(px, py, hx, hy, cx, cy, radius, near_angle):
 
 
 @njit(cache=True)
-def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot, g_trans,
-                    g_curv):
+def s2c_rdwt_kernel(o, prm, mem, out):
     """RDWT/OpenRDW S2C (docs/model.md#s2c) for every slot with ``decide[b]``.
 
-    Parameters
-    ----------
-    decide : (B,) bool
-    phys : (B, 3) float64
-        Pre-update physical poses.
-    delta : (B, 3) float64
-        Virtual ``(dx_m, dy_m, dθ_rad)`` of the entry about to be consumed.
-    prm : (20,) float64
-        Packed parameters (see :class:`S2C`); angles in rad, rates in rad/s, ``dt`` in s. With
-        an orbit radius ``prm[_R_ORBIT] > 0`` the target is steer-to-orbit's (S2O,
-        :class:`walker.controllers.s2o.S2O`) instead of the centre.
-    phi_last : (B,) float64
-        Smoothing memory (injected rotation of the last injecting frame, rad, CCW), in place.
-    temp_on : (B,) bool, temp_xy : (B, 2) float64
-        Each slot's temporary target (physical frame), in place.
-    g_rot, g_trans, g_curv : (B,) float64
-        Output gains.
+    ``o``: the :class:`~walker.controllers.common.ObservedArrays` (pre-update physical poses,
+    virtual deltas); ``prm``: :class:`RdwtParams`; ``mem``: :class:`RdwtMemory`, in place;
+    ``out``: the :class:`~walker.controllers.common.GainArrays`.
     """
-    cx = prm[_R_CX]
-    cy = prm[_R_CY]
-    dt = prm[_R_DT]
-    alpha = prm[_R_SMOOTH]
-    toward_k = prm[_R_TOWARD]
-    away_k = prm[_R_AWAY]
+    decide, _, phys, _, delta = o
+    phi_last, temp_on, temp_xy = mem
+    cx = prm.cx
+    cy = prm.cy
+    dt = prm.dt
+    alpha = prm.smoothing_factor
+    toward_k = prm.rotation_toward
+    away_k = prm.rotation_away
     g_max = 1.0 / (1.0 - toward_k)
     g_min = 1.0 / (1.0 + away_k)
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
-        px = phys[b, 0]
-        py = phys[b, 1]
-        hx = math.cos(phys[b, 2])
-        hy = math.sin(phys[b, 2])
-        if prm[_R_ORBIT] > 0.0:
-            tx, ty = _orbit_target(px, py, hx, hy, cx, cy, prm[_R_ORBIT], prm[_R_ORBIT_NEAR])
+        px, py, hx, hy = _position_heading(phys, b)
+        if prm.orbit_radius_m > 0.0:
+            tx, ty = _orbit_target(px, py, hx, hy, cx, cy, prm.orbit_radius_m, prm.orbit_inside)
         else:
             # target (S2CRedirector.cs): the centre, or a temporary target 4 m to the centre's
             # side, created once and kept fixed in the physical frame while the centre stays
             # >= 160° off
             ux = cx - px
             uy = cy - py
-            if _unsigned_angle(hx, hy, ux, uy) >= prm[_R_BEARING]:
+            if _unsigned_angle(hx, hy, ux, uy) >= prm.bearing_threshold:
                 if not temp_on[b]:
-                    dist = prm[_R_TEMP_DIST]
+                    dist = prm.temp_target_distance_m
                     side = signed_angle(hx, hy, ux, uy)
                     # exactly behind (antiparallel gives 0), or within the tie tolerance of it
-                    if side == 0.0 or math.pi - abs(side) <= prm[_R_TIE]:
-                        side = 1.0 if prm[_R_TIE_LEFT] else -1.0
+                    if side == 0.0 or math.pi - abs(side) <= prm.tie:
+                        side = 1.0 if prm.tie_left else -1.0
                     if side > 0.0:  # left; a tie goes right (CW) unless rdwt_tie_side: left
                         temp_xy[b, 0] = px - dist * hy
                         temp_xy[b, 1] = py + dist * hx
@@ -225,12 +251,12 @@ def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot,
         r = delta[b, 2]
         d = math.hypot(delta[b, 0], delta[b, 1])
         kappa = 0.0
-        if d / dt > prm[_R_MOVE_THR]:
-            kappa = min(d / prm[_R_RADIUS], prm[_R_CURV_CAP] * dt)
+        if d / dt > prm.movement_threshold_mps:
+            kappa = min(d / prm.curvature_radius_m, prm.curvature_cap * dt)
         rho = 0.0
-        if abs(r) / dt >= prm[_R_ROT_THR] and r != 0.0:
+        if abs(r) / dt >= prm.rotation_threshold and r != 0.0:
             toward = (r > 0.0) == (steer > 0.0)
-            rho = min((toward_k if toward else away_k) * abs(r), prm[_R_ROT_CAP] * dt)
+            rho = min((toward_k if toward else away_k) * abs(r), prm.rotation_cap * dt)
         mag = max(rho, kappa)
         rot = 1.0
         curv = 0.0
@@ -239,11 +265,11 @@ def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot,
             phi = -steer * mag
             # dampening (step 7): sine of the bearing below 45°, linear distance below 1.25 m
             bearing = _unsigned_angle(hx, hy, gx, gy)
-            if bearing <= prm[_R_DAMP_BEARING]:
-                phi *= math.sin(0.5 * math.pi * bearing / prm[_R_DAMP_BEARING])
+            if bearing <= prm.dampening_bearing:
+                phi *= math.sin(0.5 * math.pi * bearing / prm.dampening_bearing)
             dist_g = math.hypot(gx, gy)
-            if dist_g <= prm[_R_DAMP_DIST]:
-                phi *= dist_g / prm[_R_DAMP_DIST]
+            if dist_g <= prm.dampening_distance_m:
+                phi *= dist_g / prm.dampening_distance_m
             # smoothing (step 8), shared by rotation and curvature frames
             phi = (1.0 - alpha) * phi_last[b] + alpha * phi
             phi_last[b] = phi
@@ -256,22 +282,27 @@ def s2c_rdwt_kernel(decide, phys, delta, prm, phi_last, temp_on, temp_xy, g_rot,
                     rot = min(max(r / den, g_min), g_max)
             elif d != 0.0:
                 curv = -phi / dt
-        g_rot[b] = rot
-        g_trans[b] = (_translation(hx, hy, gx, gy, prm[_R_TRANS])
-                      if r == 0.0 and d != 0.0 else 1.0)
-        g_curv[b] = curv
+        out.rotation[b] = rot
+        out.translation[b] = (_translation(hx, hy, gx, gy, prm.translation_gain_away)
+                              if r == 0.0 and d != 0.0 else 1.0)
+        out.curvature_rad_per_s[b] = curv
 
 
 class S2CPasumiState(NamedTuple):
     """:func:`s2c_pasumi_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
 
-    args: tuple
+    obs: ObservedArrays
+    prm: PasumiParams
+    gains: GainArrays
 
 
 class S2CRdwtState(NamedTuple):
     """:func:`s2c_rdwt_kernel`'s arguments, for :func:`walker.observation.compiled_decide`."""
 
-    args: tuple
+    obs: ObservedArrays
+    prm: RdwtParams
+    memory: RdwtMemory
+    gains: GainArrays
 
 
 @overload(compiled_decide)
@@ -279,11 +310,11 @@ def _compiled_decide(state):
     if isinstance(state, types.BaseNamedTuple):
         if state.instance_class is S2CPasumiState:
             def pasumi(state):
-                s2c_pasumi_kernel(*state.args)
+                s2c_pasumi_kernel(state.obs, state.prm, state.gains)
             return pasumi
         if state.instance_class is S2CRdwtState:
             def rdwt(state):
-                s2c_rdwt_kernel(*state.args)
+                s2c_rdwt_kernel(state.obs, state.prm, state.memory, state.gains)
             return rdwt
     return None
 
@@ -423,45 +454,33 @@ class S2C(BaseController):
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
         self._rdwt = self._steers_as_rdwt()
-        self._prm = np.zeros(_N_R if self._rdwt else _N_A)
+        self._prm: PasumiParams | RdwtParams | None = None
         self.phi_last_rad = np.zeros(0)
         self.temp_target_on = np.zeros(0, dtype=np.bool_)
         self.temp_target_xy = np.zeros((0, 2))
 
-    def _pack(self, center: tuple[float, float], dt_s: float) -> np.ndarray:
+    def _params(self, world: World) -> PasumiParams | RdwtParams:
+        """The kernel's parameters for ``world`` (its centre, timestep and orbit)."""
         p = self.params
         rad = math.radians
+        cx, cy = (float(c) for c in world.physical.named_center(str(p["center"])))
         if not self._rdwt:
-            a = np.zeros(_N_A)
-            a[_A_CX], a[_A_CY] = center
-            a[_A_BEARING] = rad(p["bearing_threshold_deg"])
-            a[_A_TEMP_DIST] = p["temp_target_distance_m"]
-            a[_A_TOWARD] = p["rotation_gain_toward"]
-            a[_A_AWAY] = p["rotation_gain_away"]
-            a[_A_CURV] = rad(p["curvature_deg_per_s"])
-            a[_A_DAMP_BEARING] = rad(p["dampening_bearing_deg"])
-            a[_A_DAMP_DIST] = p["dampening_distance_m"]
-            a[_A_TRANS] = p["translation_gain_away"]
-            return a
-        a = np.zeros(_N_R)
-        a[_R_CX], a[_R_CY] = center
-        a[_R_BEARING] = rad(p["bearing_threshold_deg"])
-        a[_R_TEMP_DIST] = p["rdwt_temp_target_distance_m"]
-        a[_R_RADIUS] = p["rdwt_curvature_radius_m"]
-        a[_R_TOWARD] = p["rdwt_rotation_toward"]
-        a[_R_AWAY] = p["rdwt_rotation_away"]
-        a[_R_CURV_CAP] = rad(p["rdwt_curvature_cap_deg_per_s"])
-        a[_R_ROT_CAP] = rad(p["rdwt_rotation_cap_deg_per_s"])
-        a[_R_MOVE_THR] = p["rdwt_movement_threshold_mps"]
-        a[_R_ROT_THR] = rad(p["rdwt_rotation_threshold_deg_per_s"])
-        a[_R_SMOOTH] = p["rdwt_smoothing_factor"]
-        a[_R_DAMP_BEARING] = rad(p["dampening_bearing_deg"])
-        a[_R_DAMP_DIST] = p["dampening_distance_m"]
-        a[_R_DT] = dt_s
-        a[_R_TRANS] = p["translation_gain_away"]
-        a[_R_TIE] = rad(p["rdwt_tie_deg"])
-        a[_R_TIE_LEFT] = p["rdwt_tie_side"] == "left"
-        return a
+            return PasumiParams(
+                cx, cy, rad(p["bearing_threshold_deg"]), float(p["temp_target_distance_m"]),
+                float(p["rotation_gain_toward"]), float(p["rotation_gain_away"]),
+                rad(p["curvature_deg_per_s"]), rad(p["dampening_bearing_deg"]),
+                float(p["dampening_distance_m"]), float(p["translation_gain_away"]))
+        orbit, inside = self._orbit(world)
+        return RdwtParams(
+            cx, cy, rad(p["bearing_threshold_deg"]), float(p["rdwt_temp_target_distance_m"]),
+            float(p["rdwt_curvature_radius_m"]), float(p["rdwt_rotation_toward"]),
+            float(p["rdwt_rotation_away"]), rad(p["rdwt_curvature_cap_deg_per_s"]),
+            rad(p["rdwt_rotation_cap_deg_per_s"]), float(p["rdwt_movement_threshold_mps"]),
+            rad(p["rdwt_rotation_threshold_deg_per_s"]), float(p["rdwt_smoothing_factor"]),
+            rad(p["dampening_bearing_deg"]), float(p["dampening_distance_m"]),
+            float(world.user.timestep_s), float(orbit), float(inside),
+            float(p["translation_gain_away"]), rad(p["rdwt_tie_deg"]),
+            p["rdwt_tie_side"] == "left")
 
     def _steers_as_rdwt(self) -> bool:
         """Does this controller use RDWT/OpenRDW's steer-to rule (else the authors')?"""
@@ -474,10 +493,7 @@ class S2C(BaseController):
     def bind(self, world: World, n_slots: int) -> None:
         """Fix the centre and the timestep for ``world``; allocate the per-slot rdwt memory."""
         super().bind(world, n_slots)
-        center = world.physical.named_center(str(self.params["center"]))
-        self._prm = self._pack(center, world.user.timestep_s)
-        if self._rdwt:
-            self._prm[_R_ORBIT], self._prm[_R_ORBIT_NEAR] = self._orbit(world)
+        self._prm = self._params(world)
         self.phi_last_rad = np.zeros(n_slots)
         self.temp_target_on = np.zeros(n_slots, dtype=np.bool_)
         self.temp_target_xy = np.zeros((n_slots, 2))
@@ -495,19 +511,17 @@ class S2C(BaseController):
                 f"controller {self.name!r} is bound to {self.phi_last_rad.shape[0]} slots, "
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
-        state = self.compiled_state(obs)
-        if self._rdwt:
-            s2c_rdwt_kernel(*state.args)
+        s = self.compiled_state(obs)
+        if isinstance(s, S2CRdwtState):
+            s2c_rdwt_kernel(s.obs, s.prm, s.memory, s.gains)
         else:
-            s2c_pasumi_kernel(*state.args)
+            s2c_pasumi_kernel(s.obs, s.prm, s.gains)
         return self.gains
 
     def compiled_state(self, obs: Observation) -> S2CRdwtState | S2CPasumiState:
         """The kernel's arguments over ``obs`` (see :func:`walker.observation.compiled_decide`)."""
-        g = self.gains
+        o, g = ObservedArrays.of(obs), GainArrays.of(self.gains)
         if self._rdwt:
-            return S2CRdwtState((obs.decide, obs.physical_pose, obs.virtual_delta, self._prm,
-                                 self.phi_last_rad, self.temp_target_on, self.temp_target_xy,
-                                 g.rotation, g.translation, g.curvature_rad_per_s))
-        return S2CPasumiState((obs.decide, obs.physical_pose, obs.virtual_delta, self._prm,
-                               g.rotation, g.translation, g.curvature_rad_per_s))
+            memory = RdwtMemory(self.phi_last_rad, self.temp_target_on, self.temp_target_xy)
+            return S2CRdwtState(o, self._prm, memory, g)
+        return S2CPasumiState(o, self._prm, g)

@@ -32,9 +32,9 @@ def test_the_tangent_point_nearer_the_heading():
 
 def test_orbit_radius_follows_the_room(room):
     c = bound_controller(S2O, room)
-    assert c._prm[15] == pytest.approx(2.0)  # a fifth of 10 m
+    assert c._prm.orbit_radius_m == pytest.approx(2.0)  # a fifth of 10 m
     big = make_world(env(box(-10, -10, 10, 10).tolist()), env(box(-30, -30, 30, 30).tolist()))
-    assert bound_controller(S2O, big)._prm[15] == pytest.approx(5.0)
+    assert bound_controller(S2O, big)._prm.orbit_radius_m == pytest.approx(5.0)
 
 
 def test_walking_steers_toward_the_tangent_side(room):
