@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -17,24 +18,54 @@ from walker.geometry.float32 import (
     slot_walls_f32,
     wall_buffers_f32,
 )
-from walker.geometry.visindex import engine_index, engine_nearest_object, engine_ray_cast
+from walker.geometry.visindex import (
+    EngineIndex,
+    IndexArrays,
+    engine_index,
+    engine_nearest_object,
+    engine_ray_cast,
+)
 from walker.observation import Observation
 from walker.params import Param
 from walker.resets.base import ResetPolicy
 
 
+class _Edges(NamedTuple):
+    """One environment's edges for :func:`_r2fd`: ``segs`` (B, M, 4), the first ``n`` used, and
+    its engine index (:func:`walker.geometry.visindex.engine_index`)."""
+
+    segs: np.ndarray
+    seg_obj: np.ndarray
+    n: int
+    use: bool | None
+    ix: IndexArrays
+
+
+class _EdgesF32(NamedTuple):
+    """One environment's edges for :func:`_r2fd_f32`: ``segs`` (B, M, 4), the first ``n`` used
+    and ``n_static`` static, and :func:`walker.geometry.float32.wall_buffers_f32`'s ``static``
+    walls and ``buf`` scratch."""
+
+    segs: np.ndarray
+    seg_obj: np.ndarray
+    n: int
+    n_static: int
+    static: np.ndarray
+    buf: np.ndarray
+
+
 @njit(cache=True)
-def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, puse, pix, vuse, vix, n_dirs, eps,
-          corner_normal, out):
+def _r2fd(slots, phys, virt, p, v, n_dirs, eps, corner_normal, out):
+    psegs = p.segs
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
         py = phys[b, 1]
-        _, s, _ = engine_nearest_object(px, py, puse, pix, psegs[b], pseg_obj, pn)
+        _, s, _ = engine_nearest_object(px, py, p.use, p.ix, psegs[b], p.seg_obj, p.n)
         nx, ny = facing_normal(px, py, psegs[b, s, 0], psegs[b, s, 1], psegs[b, s, 2],
                                psegs[b, s, 3], corner_normal)
         dv = engine_ray_cast(virt[b, 0], virt[b, 1], math.cos(virt[b, 2]), math.sin(virt[b, 2]),
-                             vuse, vix, vsegs[b], vn)
+                             v.use, v.ix, v.segs[b], v.n)
         best = np.inf
         bx = nx  # no eligible direction cannot happen (half the circle faces away); fall back to n
         by = ny
@@ -44,7 +75,7 @@ def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, puse, pix, vuse, vi
             dy = math.sin(a)
             if dx * nx + dy * ny < eps:
                 continue
-            loss = abs(engine_ray_cast(px, py, dx, dy, puse, pix, psegs[b], pn) - dv)
+            loss = abs(engine_ray_cast(px, py, dx, dy, p.use, p.ix, psegs[b], p.n) - dv)
             if loss < best:
                 best = loss
                 bx = dx
@@ -57,8 +88,7 @@ _F32 = np.float32
 
 
 @njit(cache=True)
-def _r2fd_f32(slots, phys, virt, psegs, pseg_obj, pn, pns, pstatic, pbuf, vsegs, vn, vns,
-              vstatic, vbuf, dirs, eps, corner_normal, out):
+def _r2fd_f32(slots, phys, virt, p, v, dirs, eps, corner_normal, out):
     """R2FD as the authors' ``reset_to_forward_distance::reset`` computes it, in float32.
 
     The nearest edge is walker's (the same edge as theirs); its normal is their
@@ -66,11 +96,12 @@ def _r2fd_f32(slots, phys, virt, psegs, pseg_obj, pn, pns, pstatic, pbuf, vsegs,
     rounded). Directions, ray distances and losses are float32; the first direction with the
     smallest loss wins (strict ``<``), as in their loop.
     """
+    psegs = p.segs
     for i in range(slots.shape[0]):
         b = slots[i]
         px = _F32(phys[b, 0])
         py = _F32(phys[b, 1])
-        _, s, _ = nearest_object(phys[b, 0], phys[b, 1], psegs[b], pseg_obj, pn)
+        _, s, _ = nearest_object(phys[b, 0], phys[b, 1], psegs[b], p.seg_obj, p.n)
         if corner_normal:
             n64x, n64y = facing_normal(phys[b, 0], phys[b, 1], psegs[b, s, 0], psegs[b, s, 1],
                                        psegs[b, s, 2], psegs[b, s, 3], True)
@@ -79,10 +110,10 @@ def _r2fd_f32(slots, phys, virt, psegs, pseg_obj, pn, pns, pstatic, pbuf, vsegs,
         else:
             nx, ny = normal_to_point_f32(_F32(psegs[b, s, 0]), _F32(psegs[b, s, 1]),
                                          _F32(psegs[b, s, 2]), _F32(psegs[b, s, 3]), px, py)
-        mp = slot_walls_f32(pstatic, psegs[b], pns, pn, pbuf)
-        mv = slot_walls_f32(vstatic, vsegs[b], vns, vn, vbuf)
+        mp = slot_walls_f32(p.static, psegs[b], p.n_static, p.n, p.buf)
+        mv = slot_walls_f32(v.static, v.segs[b], v.n_static, v.n, v.buf)
         hx, hy = rad_2_vec_f32(_F32(virt[b, 2]))
-        dv = ray_distance_f32(_F32(virt[b, 0]), _F32(virt[b, 1]), hx, hy, vbuf, mv)
+        dv = ray_distance_f32(_F32(virt[b, 0]), _F32(virt[b, 1]), hx, hy, v.buf, mv)
         best = np.inf
         bx = np.float64(nx)  # no eligible direction cannot happen; fall back to n
         by = np.float64(ny)
@@ -91,7 +122,7 @@ def _r2fd_f32(slots, phys, virt, psegs, pseg_obj, pn, pns, pstatic, pbuf, vsegs,
             dy = dirs[k, 1]
             if dx * nx + dy * ny < eps:
                 continue
-            loss = abs(ray_distance_f32(px, py, dx, dy, pbuf, mp) - dv)
+            loss = abs(ray_distance_f32(px, py, dx, dy, p.buf, mp) - dv)
             if loss < best:
                 best = loss
                 bx = np.float64(dx)
@@ -134,6 +165,13 @@ class R2FD(ResetPolicy):
         ),
     }
 
+    def __init__(self, **params) -> None:
+        super().__init__(**params)
+        # until bound: the default rules' normal, each environment's own index, float64
+        self._corner: bool | None = None
+        self._index: tuple[EngineIndex, EngineIndex] | None = None
+        self._f32: tuple | None = None
+
     def bind(self, world, n_slots: int) -> None:
         super().bind(world, n_slots)
         choice = self.params["normal"]
@@ -149,18 +187,17 @@ class R2FD(ResetPolicy):
         ``simulation.arithmetic`` is ``authors`` (docs/model.md#arithmetic)."""
         out = np.empty((len(slots), 2))
         p, v = obs.physical, obs.virtual
-        corner = getattr(self, "_corner", None)
-        if corner is None:  # not bound: the default rules
-            corner = self.params["normal"] != "line"
-        f32 = getattr(self, "_f32", None)
-        if f32 is not None:
-            (pstatic, pbuf), (vstatic, vbuf), dirs = f32
-            _r2fd_f32(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs,
-                      p.n_static_segs, pstatic, pbuf, v.segs, v.n_segs, v.n_static_segs, vstatic,
-                      vbuf, dirs, _F32(R2FD_FACING_EPS), corner, out)
+        corner = self._corner if self._corner is not None else self.params["normal"] != "line"
+        if self._f32 is not None:
+            (pstatic, pbuf), (vstatic, vbuf), dirs = self._f32
+            _r2fd_f32(slots, obs.physical_pose, obs.virtual_pose,
+                      _EdgesF32(p.segs, p.seg_obj, p.n_segs, p.n_static_segs, pstatic, pbuf),
+                      _EdgesF32(v.segs, v.seg_obj, v.n_segs, v.n_static_segs, vstatic, vbuf),
+                      dirs, _F32(R2FD_FACING_EPS), corner, out)
             return out
-        pi, vi = getattr(self, "_index", None) or (engine_index(p.env), engine_index(v.env))
-        _r2fd(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs, v.segs,
-              v.n_segs, pi.use, pi.arrays, vi.use, vi.arrays, R2FD_DIRECTIONS, R2FD_FACING_EPS,
-              corner, out)
+        pi, vi = self._index or (engine_index(p.env), engine_index(v.env))
+        _r2fd(slots, obs.physical_pose, obs.virtual_pose,
+              _Edges(p.segs, p.seg_obj, p.n_segs, pi.use, pi.arrays),
+              _Edges(v.segs, v.seg_obj, v.n_segs, vi.use, vi.arrays), R2FD_DIRECTIONS,
+              R2FD_FACING_EPS, corner, out)
         return out
