@@ -44,6 +44,7 @@ rotated 70° toward d's side.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -68,8 +69,6 @@ MR2C_LOOKAHEAD_M = 1.0
 OPENRDW2_MR2C_ROTATION_RAD = math.radians(70.0)
 """OpenRDW2 turns the obstacle normal this far toward the centre's side (OpenRDW2 ``MR2C_Resetter.cs``)."""
 
-_PASUMI = 0
-_OPENRDW2 = 1
 _WALL = ObjectKind.WALL
 _MOVING = ObjectKind.MOVING
 
@@ -98,36 +97,75 @@ def _rails_blocked(px, py, cx, cy, radius, ring_xy, start, stop):
     return False
 
 
+class _Obstacles(NamedTuple):
+    """The physical environment as MR2C reads it: each slot's edges ``segs`` (B, M, 4) (the first
+    ``n_segs`` used), rings ``ring_xy`` (B, R, 2) and moving centres ``centres`` (B, K, 2) at
+    their current place. Of the objects, the first ``n_walls`` are the boundary's edges and
+    those from ``first_moving`` on move."""
+
+    segs: np.ndarray
+    seg_obj: np.ndarray
+    obj_kind: np.ndarray
+    n_segs: int
+    ring_xy: np.ndarray
+    ring_off: np.ndarray
+    centres: np.ndarray
+    n_walls: int
+    first_moving: int
+
+
+class _Rule(NamedTuple):
+    """MR2C's parameters as the kernel takes them (see the module docstring)."""
+
+    cx: float
+    cy: float
+    radius: float
+    """The user's radius: the rails' offset."""
+    edge_side: bool
+    stall_guard: bool
+    openrdw2: bool
+
+
+@njit(cache=True, inline="always")
+def _unit(x, y):
+    """``(x, y)`` made a unit vector; a zero vector stays zero."""
+    n = math.hypot(x, y)
+    if n > 0.0:
+        x /= n
+        y /= n
+    return x, y
+
+
 @njit(cache=True)
-def _mr2c_kernel(slots, phys, segs, seg_obj, obj_kind, n_segs, ring_xy, ring_off, centres,
-                 n_walls, first_moving, cx, cy, radius, edge_side, guard, last_start, mode, out,
-                 quirk, guarded):
+def _mr2c_kernel(slots, phys, env, rule, last_start, out, quirk, guarded):
+    """Each slot of ``slots``'s direction into ``out``, whether the origin-line normal pointed
+    into the obstacle (``quirk``) and whether the stall guard decided it (``guarded``);
+    ``last_start`` (B, 2) is the guard's memory, updated in place."""
+    segs = env.segs
+    ring_xy = env.ring_xy
+    ring_off = env.ring_off
+    centres = env.centres
+    obj_kind = env.obj_kind
+    cx = rule.cx
+    cy = rule.cy
+    radius = rule.radius
+    edge_side = rule.edge_side
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
         py = phys[b, 1]
         # no progress since this slot's previous reset started (its first step was undone)
-        stalled = guard and px == last_start[b, 0] and py == last_start[b, 1]
+        stalled = rule.stall_guard and px == last_start[b, 0] and py == last_start[b, 1]
         last_start[b, 0] = px
         last_start[b, 1] = py
         quirk[i] = False
         guarded[i] = False
-        obj, s, _ = nearest_object(px, py, segs[b], seg_obj, n_segs)
-        if mode == _OPENRDW2:
-            dx = cx - px
-            dy = cy - py
-            dn = math.hypot(dx, dy)
-            if dn > 0.0:
-                dx /= dn
-                dy /= dn
+        obj, s, _ = nearest_object(px, py, segs[b], env.seg_obj, env.n_segs)
+        if rule.openrdw2:
+            dx, dy = _unit(cx - px, cy - py)
             qx, qy = closest_point_on_segment(px, py, segs[b, s, 0], segs[b, s, 1],
                                               segs[b, s, 2], segs[b, s, 3])
-            nx = px - qx
-            ny = py - qy
-            nn = math.hypot(nx, ny)
-            if nn > 0.0:
-                nx /= nn
-                ny /= nn
+            nx, ny = _unit(px - qx, py - qy)
             if nx * dx + ny * dy <= 0.0:
                 # rotate n 70° toward the side of d (a tie, d = −n, turns clockwise)
                 a = OPENRDW2_MR2C_ROTATION_RAD if nx * dy - ny * dx > 0.0 else \
@@ -148,11 +186,11 @@ def _mr2c_kernel(slots, phys, segs, seg_obj, obj_kind, n_segs, ring_xy, ring_off
         out[i, 1] = cy - py
         if obj_kind[obj] == _WALL:
             continue
-        r = obj - n_walls + 1  # ring of this obstacle (ring 0 is the boundary)
+        r = obj - env.n_walls + 1  # ring of this obstacle (ring 0 is the boundary)
         start = ring_off[r]
         stop = ring_off[r + 1]
         if obj_kind[obj] >= _MOVING:  # moving obstacles and other users
-            k = obj - first_moving
+            k = obj - env.first_moving
             blocked = point_segment_distance(centres[b, k, 0], centres[b, k, 1], px, py,
                                              cx, cy) < radius
         else:
@@ -250,11 +288,14 @@ class MR2C(ResetPolicy):
         self.quirk_count = 0
         self.guard_count = 0
         self._last_start = np.full((n_slots, 2), np.nan)
-        self._center = env.named_center(str(self.params["center"]))
         self._n_walls = int(env.ring_off[1] - env.ring_off[0])
         moving = np.flatnonzero(np.asarray(env.obj_kind) >= ObjectKind.MOVING)
         self._first_moving = int(moving[0]) if len(moving) else env.n_objects
-        self._radius = world.user.radius_m
+        p = self.params
+        cx, cy = env.named_center(str(p["center"]))
+        self._rule = _Rule(float(cx), float(cy), float(world.user.radius_m),
+                           p["normal"] == "edge_side", bool(p["stall_guard"]),
+                           p["mode"] == "openrdw2")
 
     def start_trial(self, slot: int) -> None:
         """Forget ``slot``'s last reset start (the stall guard's memory)."""
@@ -268,12 +309,10 @@ class MR2C(ResetPolicy):
         guarded = np.empty(len(slots), dtype=np.bool_)
         if self._last_start.shape[0] != obs.n_slots:
             self._last_start = np.full((obs.n_slots, 2), np.nan)
-        _mr2c_kernel(np.asarray(slots, dtype=np.int64), obs.physical_pose, p.segs, p.seg_obj,
-                     p.obj_kind, p.n_segs, p.ring_xy, p.ring_off, p.moving_centres, self._n_walls,
-                     self._first_moving, float(self._center[0]), float(self._center[1]),
-                     self._radius, self.params["normal"] == "edge_side",
-                     bool(self.params["stall_guard"]), self._last_start,
-                     _PASUMI if self.params["mode"] == "pasumi" else _OPENRDW2, out, quirk, guarded)
+        env = _Obstacles(p.segs, p.seg_obj, p.obj_kind, p.n_segs, p.ring_xy, p.ring_off,
+                         p.moving_centres, self._n_walls, self._first_moving)
+        _mr2c_kernel(np.asarray(slots, dtype=np.int64), obs.physical_pose, env, self._rule,
+                     self._last_start, out, quirk, guarded)
         self.quirk_count += int(quirk.sum())
         self.guard_count += int(guarded.sum())
         self._guarded = guarded
