@@ -29,7 +29,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
-from walker.controllers.common import GainArrays, ObservedArrays, start_slot
+from walker.controllers.common import GainArrays, KernelCall, ObservedArrays, start_slot
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
@@ -198,6 +198,7 @@ class APF(BaseController):
         super().bind(world, n_slots)
         self._layout = FieldLayout.from_env(world.physical)
         self._scratch = self._layout.scratch()
+        self._call = KernelCall()
         p = self.params
         self._prm = APFParams(p["gains"] == "openrdw", float(p["rotation_toward"]),
                               float(p["rotation_away"]),
@@ -205,9 +206,12 @@ class APF(BaseController):
                               float(p["translation_against"]), float(world.user.timestep_s))
 
     def decide(self, obs: Observation) -> Gains:
-        s = self.compiled_state(obs)
-        _apf_kernel(s.arrays, s.prm)
+        self._call(obs, self._kernel_call)
         return self.gains
+
+    def _kernel_call(self, obs: Observation) -> tuple:
+        s = self.compiled_state(obs)
+        return _apf_kernel, s.arrays, s.prm
 
     def compiled_state(self, obs: Observation) -> APFState:
         """:func:`_apf_kernel`'s arguments over ``obs`` (see

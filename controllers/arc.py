@@ -15,7 +15,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
-from walker.controllers.common import GainArrays, ObservedArrays, translation_clamps
+from walker.controllers.common import GainArrays, KernelCall, ObservedArrays, translation_clamps
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
@@ -375,6 +375,8 @@ class ARC(BaseController):
         self.prev_loss_m = np.zeros(0)
         self.prev_rotation_gain = np.zeros(0)
         self._fresh = np.zeros(0, dtype=np.bool_)
+        self._first = np.zeros(0, dtype=np.bool_)
+        self._call = KernelCall()
         self._index: tuple[EngineIndex, EngineIndex] | None = None
         # simulation.arithmetic authors: each environment's wall_buffers_f32, else None
         self._f32: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
@@ -385,6 +387,8 @@ class ARC(BaseController):
         self.prev_loss_m = np.full(n_slots, INITIAL_PREV_LOSS_M)
         self.prev_rotation_gain = np.full(n_slots, IDENTITY_ROTATION_GAIN)
         self._fresh = np.ones(n_slots, dtype=np.bool_)
+        self._first = np.zeros(n_slots, dtype=np.bool_)  # memory="run": first_frame & _fresh
+        self._call = KernelCall()
         self._index = (engine_index(world.physical), engine_index(world.virtual))
         self._f32 = None
         if world.rules.authors_arithmetic:  # docs/model.md#arithmetic
@@ -414,18 +418,22 @@ class ARC(BaseController):
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
         self._check_bound(obs)
-        first = obs.first_frame & self._fresh if self._run_memory else obs.first_frame
+        if self._run_memory:
+            np.logical_and(obs.first_frame, self._fresh, out=self._first)
+        self._call(obs, self._kernel_call)
+        return self.gains
+
+    def _kernel_call(self, obs: Observation) -> tuple:
+        first = self._first if self._run_memory else obs.first_frame
         if self._f32 is not None:
             (pstatic, pbuf), (vstatic, vbuf) = self._f32
             p, v = obs.physical, obs.virtual
-            arc_kernel_f32(self._arrays(obs, first,
-                                        WallsF32(p.segs, p.n_segs, p.n_static_segs, pstatic, pbuf),
-                                        WallsF32(v.segs, v.n_segs, v.n_static_segs, vstatic, vbuf)),
-                           self._prm)
-            return self.gains
+            arrays = self._arrays(obs, first,
+                                  WallsF32(p.segs, p.n_segs, p.n_static_segs, pstatic, pbuf),
+                                  WallsF32(v.segs, v.n_segs, v.n_static_segs, vstatic, vbuf))
+            return arc_kernel_f32, arrays, self._prm
         s = self._state(obs, first)
-        arc_kernel(s.arrays, s.prm, s.puse, s.vuse)
-        return self.gains
+        return arc_kernel, s.arrays, s.prm, s.puse, s.vuse
 
     def compiled_state(self, obs: Observation) -> ARCState | None:
         """:func:`arc_kernel`'s arguments over ``obs`` (see

@@ -10,9 +10,11 @@ a field.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -20,7 +22,7 @@ from walker.defaults import MAX_TRANSLATION_GAIN, MIN_TRANSLATION_GAIN
 from walker.observation import Gains, Observation
 from walker.params import Param
 
-__all__ = ["ObservedArrays", "GainArrays", "start_slot", "translation_clamps"]
+__all__ = ["ObservedArrays", "GainArrays", "KernelCall", "start_slot", "translation_clamps"]
 
 
 class ObservedArrays(NamedTuple):
@@ -49,6 +51,32 @@ class GainArrays(NamedTuple):
     @classmethod
     def of(cls, gains: Gains) -> GainArrays:
         return cls(gains.rotation, gains.translation, gains.curvature_rad_per_s)
+
+
+class KernelCall:
+    """A controller's kernel call from Python (``decide``), built and typed once per observation.
+
+    numba types a NamedTuple argument in Python at every call, about 0.3 µs a field: for a
+    controller's state, more than the kernel takes for a batch of 16 slots. The arguments built
+    over one observation stay valid (its arrays are refreshed in place, and a controller replaces
+    its own buffers only in ``bind``, which makes a new instance), so they are built once and the
+    compiled entry point for their types is called directly every frame.
+    """
+
+    def __init__(self) -> None:
+        self._obs: Observation | None = None
+        self._call = None
+
+    def __call__(self, obs: Observation, build) -> None:
+        """Run ``kernel(*args)`` where ``build(obs)`` is ``(kernel, *args)`` (called once per
+        ``obs``)."""
+        if obs is not self._obs:
+            kernel, *args = build(obs)
+            sig = tuple(numba.typeof(a) for a in args)
+            kernel.compile(sig)  # or loads it from the cache
+            self._call = functools.partial(kernel.overloads[sig].entry_point, *args)
+            self._obs = obs
+        self._call()
 
 
 @njit(cache=True, inline="always")

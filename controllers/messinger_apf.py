@@ -29,7 +29,7 @@ from typing import NamedTuple
 from numba import njit
 
 from walker.controllers.base import BaseController, param_table
-from walker.controllers.common import GainArrays, ObservedArrays, start_slot
+from walker.controllers.common import GainArrays, KernelCall, ObservedArrays, start_slot
 from walker.defaults import CURVATURE_RADIUS_M
 from walker.geometry import clearance, signed_angle
 from walker.geometry.forces import messinger_force
@@ -152,6 +152,7 @@ class MessingerAPF(BaseController):
         super().bind(world, n_slots)
         self._n_edges = force_edges(world.physical)
         self._n_static = world.physical.n_static_segs
+        self._call = KernelCall()
         p = self.params
         self._force = ForceParams.of(p)
         rad = math.radians
@@ -161,7 +162,11 @@ class MessingerAPF(BaseController):
             float(p["rotation_toward"]), float(p["rotation_away"]), float(world.user.timestep_s))
 
     def decide(self, obs: Observation) -> Gains:
-        field = ForceField.of(obs, self._n_edges, self._force)
-        _kernel(MessingerArrays(ObservedArrays.of(obs), field, self._n_static,
-                                GainArrays.of(self.gains)), self._prm)
+        self._call(obs, self._kernel_call)
         return self.gains
+
+    def _kernel_call(self, obs: Observation) -> tuple:
+        field = ForceField.of(obs, self._n_edges, self._force)
+        arrays = MessingerArrays(ObservedArrays.of(obs), field, self._n_static,
+                                 GainArrays.of(self.gains))
+        return _kernel, arrays, self._prm

@@ -17,7 +17,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
-from walker.controllers.common import GainArrays, ObservedArrays
+from walker.controllers.common import GainArrays, KernelCall, ObservedArrays
 from walker.defaults import MIN_TRANSLATION_GAIN
 from walker.geometry import signed_angle
 from walker.observation import Gains, Observation, compiled_decide
@@ -494,6 +494,7 @@ class S2C(BaseController):
         """Fix the centre and the timestep for ``world``; allocate the per-slot rdwt memory."""
         super().bind(world, n_slots)
         self._prm = self._params(world)
+        self._call = KernelCall()
         self.phi_last_rad = np.zeros(n_slots)
         self.temp_target_on = np.zeros(n_slots, dtype=np.bool_)
         self.temp_target_xy = np.zeros((n_slots, 2))
@@ -511,12 +512,14 @@ class S2C(BaseController):
                 f"controller {self.name!r} is bound to {self.phi_last_rad.shape[0]} slots, "
                 f"observation has {obs.n_slots}; call bind(world, n_slots) first"
             )
+        self._call(obs, self._kernel_call)
+        return self.gains
+
+    def _kernel_call(self, obs: Observation) -> tuple:
         s = self.compiled_state(obs)
         if isinstance(s, S2CRdwtState):
-            s2c_rdwt_kernel(s.obs, s.prm, s.memory, s.gains)
-        else:
-            s2c_pasumi_kernel(s.obs, s.prm, s.gains)
-        return self.gains
+            return s2c_rdwt_kernel, s.obs, s.prm, s.memory, s.gains
+        return s2c_pasumi_kernel, s.obs, s.prm, s.gains
 
     def compiled_state(self, obs: Observation) -> S2CRdwtState | S2CPasumiState:
         """The kernel's arguments over ``obs`` (see :func:`walker.observation.compiled_decide`)."""

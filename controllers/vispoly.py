@@ -19,7 +19,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
-from walker.controllers.common import GainArrays, ObservedArrays, translation_clamps
+from walker.controllers.common import GainArrays, KernelCall, ObservedArrays, translation_clamps
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
@@ -510,6 +510,7 @@ class VisPoly(BaseController):
         self._res = np.zeros(_N_R)
         self._scratch: tuple[_Scratch, _Scratch] | None = None
         self._f32: bool | None = None  # vispoly_kernel's f32: True, or None for float64
+        self._call = KernelCall()
 
     def bind(self, world: World, n_slots: int) -> None:
         """Allocate the gain buffers and the visibility scratch for ``world``'s environments;
@@ -517,6 +518,7 @@ class VisPoly(BaseController):
         (docs/model.md#arithmetic)."""
         super().bind(world, n_slots)
         self._scratch = tuple(_Scratch(e, e.n_segs) for e in (world.physical, world.virtual))
+        self._call = KernelCall()
         self._f32 = None
         if world.rules.authors_arithmetic:
             changed = [k for k in ("bisector", "narrow", "translation", "eligibility")
@@ -530,9 +532,12 @@ class VisPoly(BaseController):
 
     def decide(self, obs: Observation) -> Gains:
         """Gains for the slots with ``obs.decide`` (others keep their previous values)."""
-        s = self.compiled_state(obs)
-        vispoly_kernel(s.arrays, s.prm, s.f32, s.puse, s.vuse)
+        self._call(obs, self._kernel_call)
         return self.gains
+
+    def _kernel_call(self, obs: Observation) -> tuple:
+        s = self.compiled_state(obs)
+        return vispoly_kernel, s.arrays, s.prm, s.f32, s.puse, s.vuse
 
     def compiled_state(self, obs: Observation) -> VisPolyState:
         """:func:`vispoly_kernel`'s arguments over ``obs`` (see
