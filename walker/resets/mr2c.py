@@ -141,27 +141,20 @@ def _mr2c_kernel(slots, phys, env, rule, last_start, out, quirk, guarded):
     """Each slot of ``slots``'s direction into ``out``, whether the origin-line normal pointed
     into the obstacle (``quirk``) and whether the stall guard decided it (``guarded``);
     ``last_start`` (B, 2) is the guard's memory, updated in place."""
-    segs = env.segs
-    ring_xy = env.ring_xy
-    ring_off = env.ring_off
-    centres = env.centres
-    obj_kind = env.obj_kind
-    cx = rule.cx
-    cy = rule.cy
-    radius = rule.radius
-    edge_side = rule.edge_side
+    segs, seg_obj, obj_kind, n_segs, ring_xy, ring_off, centres, n_walls, first_moving = env
+    cx, cy, radius, edge_side, guard, openrdw2 = rule
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
         py = phys[b, 1]
         # no progress since this slot's previous reset started (its first step was undone)
-        stalled = rule.stall_guard and px == last_start[b, 0] and py == last_start[b, 1]
+        stalled = guard and px == last_start[b, 0] and py == last_start[b, 1]
         last_start[b, 0] = px
         last_start[b, 1] = py
         quirk[i] = False
         guarded[i] = False
-        obj, s, _ = nearest_object(px, py, segs[b], env.seg_obj, env.n_segs)
-        if rule.openrdw2:
+        obj, s, _ = nearest_object(px, py, segs[b], seg_obj, n_segs)
+        if openrdw2:
             dx, dy = _unit(cx - px, cy - py)
             qx, qy = closest_point_on_segment(px, py, segs[b, s, 0], segs[b, s, 1],
                                               segs[b, s, 2], segs[b, s, 3])
@@ -186,11 +179,11 @@ def _mr2c_kernel(slots, phys, env, rule, last_start, out, quirk, guarded):
         out[i, 1] = cy - py
         if obj_kind[obj] == _WALL:
             continue
-        r = obj - env.n_walls + 1  # ring of this obstacle (ring 0 is the boundary)
+        r = obj - n_walls + 1  # ring of this obstacle (ring 0 is the boundary)
         start = ring_off[r]
         stop = ring_off[r + 1]
         if obj_kind[obj] >= _MOVING:  # moving obstacles and other users
-            k = obj - env.first_moving
+            k = obj - first_moving
             blocked = point_segment_distance(centres[b, k, 0], centres[b, k, 1], px, py,
                                              cx, cy) < radius
         else:
