@@ -129,17 +129,6 @@ def _three_rays(pose, segs, n, use, ix):
             ray_cast(x, y, -hy, hx, segs, n))
 
 
-@njit(cache=True, inline="always")
-def _remember(a, b, dth, loss, rot, trans, curv, working):
-    """Steps 5-6 of both kernels: the smoothing memory, ``L_prev`` and the gains of slot ``b``."""
-    if working and dth != 0.0:
-        a.prev_gain[b] = rot
-    a.prev_loss[b] = loss
-    a.gains.rotation[b] = rot
-    a.gains.translation[b] = trans
-    a.gains.curvature_rad_per_s[b] = curv
-
-
 @njit(cache=True)
 def arc_kernel(a, prm, puse, vuse):
     """ARC's gains for every slot with ``decide[b]`` (docs/model.md#arc); other slots are left untouched.
@@ -152,19 +141,22 @@ def arc_kernel(a, prm, puse, vuse):
     True casts the rays through the index, with the same distances; None (small worlds): the
     sweeps, and the index's kernels are not compiled.
     """
+    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, first_frame, phys, virt, delta = a.obs
-    ps = a.physical
-    vs = a.virtual
+    psegs, pn, pix = a.physical
+    vsegs, vn, vix = a.virtual
     prev_loss = a.prev_loss
     prev_gain = a.prev_gain
+    g_rot, g_trans, g_curv = a.gains
     threshold = prm.threshold_m
     alpha = prm.smoothing_factor
+    working = prm.working
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
         # 1. rays from the pre-update poses
-        p_n, p_e, p_w = _three_rays(phys[b], ps.segs[b], ps.n, puse, ps.ix)
-        v_n, v_e, v_w = _three_rays(virt[b], vs.segs[b], vs.n, vuse, vs.ix)
+        p_n, p_e, p_w = _three_rays(phys[b], psegs[b], pn, puse, pix)
+        v_n, v_e, v_w = _three_rays(virt[b], vsegs[b], vn, vuse, vix)
         l_n = p_n - v_n
         l_e = p_e - v_e
         l_w = p_w - v_w
@@ -192,8 +184,13 @@ def arc_kernel(a, prm, puse, vuse):
                     hi = prm.max_translation_gain
                     trans = p_n / v_n if v_n > 0.0 else hi
                     trans = min(max(trans, prm.min_translation_gain), hi)
+        if working and dth != 0.0:
+            prev_gain[b] = rot
         # 6. remember the loss on every controller call
-        _remember(a, b, dth, loss, rot, trans, curv, prm.working)
+        prev_loss[b] = loss
+        g_rot[b] = rot
+        g_trans[b] = trans
+        g_curv[b] = curv
 
 
 class ARCState(NamedTuple):
@@ -238,23 +235,25 @@ def arc_kernel_f32(a, prm):
     """
     f32 = np.float32
     decide, first_frame, phys, virt, delta = a.obs
-    pw = a.physical
-    vw = a.virtual
+    psegs, pn, pns, pstatic, pbuf = a.physical
+    vsegs, vn, vns, vstatic, vbuf = a.virtual
     prev_loss = a.prev_loss
     prev_gain = a.prev_gain
+    g_rot, g_trans, g_curv = a.gains
     threshold = f32(prm.threshold_m)
     alpha = f32(prm.smoothing_factor)
     full = f32(prm.curvature_deg_f32)
     scale_m = f32(prm.full_curvature_loss_m)
     lo = f32(prm.min_translation_gain)
     hi = f32(prm.max_translation_gain)
+    working = prm.working
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
-        mp = slot_walls_f32(pw.static, pw.segs[b], pw.n_static, pw.n, pw.buf)
-        mv = slot_walls_f32(vw.static, vw.segs[b], vw.n_static, vw.n, vw.buf)
-        p_n, p_e, p_w = _three_rays_f32(phys[b], pw.buf, mp)
-        v_n, v_e, v_w = _three_rays_f32(virt[b], vw.buf, mv)
+        mp = slot_walls_f32(pstatic, psegs[b], pns, pn, pbuf)
+        mv = slot_walls_f32(vstatic, vsegs[b], vns, vn, vbuf)
+        p_n, p_e, p_w = _three_rays_f32(phys[b], pbuf, mp)
+        v_n, v_e, v_w = _three_rays_f32(virt[b], vbuf, mv)
         l_n = p_n - v_n
         l_e = p_e - v_e
         l_w = p_w - v_w
@@ -281,7 +280,12 @@ def arc_kernel_f32(a, prm):
                         trans = lo
                     if not trans < hi:
                         trans = hi
-        _remember(a, b, dth, loss, rot, trans, curv, prm.working)
+        if working and dth != 0.0:
+            prev_gain[b] = rot
+        prev_loss[b] = loss
+        g_rot[b] = rot
+        g_trans[b] = trans
+        g_curv[b] = curv
 
 
 class ARC(BaseController):

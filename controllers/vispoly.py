@@ -337,27 +337,33 @@ class VisPolyArrays(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def _polygon_slices(x, y, heading, segs, sc, use, prm, f32):
-    """The slice rows of the visibility polygon of ``(x, y)`` for ``heading`` in ``sc`` (a
-    :class:`PolygonScene`, ``segs`` its slot's edges) into ``sc.rows``; their number."""
+def _polygon(x, y, segs, n, n_static, use, ix, ws, fw, iw, ring):
+    """The visibility polygon of ``(x, y)`` among ``segs[:n]`` (the first ``n_static`` static)
+    into ``ring``; its vertex count (≤ 0: none). Through the index ``ix``, ``ws`` if ``use``,
+    else the sweep with its workspace ``fw``, ``iw`` (the same ring)."""
     # `use is not None` is decided at compile time when use is None (inlined, the test is on
     # vispoly_kernel's own argument): small worlds then compile neither branch of the engine
     if use is not None and use:
-        k = engine_visibility(x, y, use, sc.ix, sc.ws, segs, sc.n, sc.n_static, sc.ring, sc.fw,
-                              sc.iw)
-    else:  # the sweep, without handing the index tuples on (a measurable cost per call)
-        k = visibility_kernel_ws(x, y, segs, sc.n, sc.n_static, sc.ring, sc.fw, sc.iw)
+        return engine_visibility(x, y, use, ix, ws, segs, n, n_static, ring, fw, iw)
+    # the sweep, without handing the index tuples on (a measurable cost per call)
+    return visibility_kernel_ws(x, y, segs, n, n_static, ring, fw, iw)
+
+
+@njit(cache=True, inline="always")
+def _slices(ring, k, x, y, heading, prm, f32, rows):
+    """The slice rows of the polygon ``ring[:k]`` seen from ``(x, y)`` facing ``heading`` into
+    ``rows``; their number (0 without a polygon)."""
     if k <= 0:  # outside the free space (cannot happen for a legal pose) or ring overflow
         return 0
     if f32 is not None and f32:  # the authors' float32 rows, re-sorted from the float64 order
-        m = slices_kernel(sc.ring, k, x, y, heading, prm.bisector, prm.narrow,
-                          prm.min_slice_angle_rad, sc.rows)
-        _slices_f32(sc.rows, m, x, y, heading)
+        m = slices_kernel(ring, k, x, y, heading, prm.bisector, prm.narrow,
+                          prm.min_slice_angle_rad, rows)
+        _slices_f32(rows, m, x, y, heading)
         return m
     # decide_frame needs neither sorted rows nor every offset (it breaks ties as the sorted
     # order would and computes the offsets the cosines cannot decide)
-    return slice_rows(sc.ring, k, x, y, heading, prm.bisector, prm.narrow,
-                      prm.min_slice_angle_rad, sc.rows, True)
+    return slice_rows(ring, k, x, y, heading, prm.bisector, prm.narrow, prm.min_slice_angle_rad,
+                      rows, True)
 
 
 @njit(cache=True)
@@ -373,24 +379,28 @@ def vispoly_kernel(a, prm, f32, puse, vuse):
     to :mod:`walker.geometry.visindex` (:func:`~walker.geometry.visindex.engine_index`: big
     worlds only, the same rings; ``None``: the sweeps, and the index's kernels are not compiled).
     """
+    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, virt, delta = a.obs
-    ps = a.physical
-    vs = a.virtual
+    psegs, pn, pns, pix, pws, pfw, piw, pring, prows = a.physical
+    vsegs, vn, vns, vix, vws, vfw, viw, vring, vrows = a.virtual
     res = a.res
-    g = a.gains
+    g_rot, g_trans, g_curv = a.gains
     for b in range(decide.shape[0]):
         if not decide[b]:
             continue
-        pm = _polygon_slices(phys[b, 0], phys[b, 1], phys[b, 2], ps.segs[b], ps, puse, prm, f32)
-        vm = _polygon_slices(virt[b, 0], virt[b, 1], virt[b, 2], vs.segs[b], vs, vuse, prm, f32)
+        px, py, ph = phys[b, 0], phys[b, 1], phys[b, 2]
+        vx, vy, vh = virt[b, 0], virt[b, 1], virt[b, 2]
+        k = _polygon(px, py, psegs[b], pn, pns, puse, pix, pws, pfw, piw, pring)
+        pm = _slices(pring, k, px, py, ph, prm, f32, prows)
+        k = _polygon(vx, vy, vsegs[b], vn, vns, vuse, vix, vws, vfw, viw, vring)
+        vm = _slices(vring, k, vx, vy, vh, prm, f32, vrows)
         if f32 is not None and f32:  # pruned at compile time when None
-            decide_frame_f32(ps.rows, pm, vs.rows, vm, phys[b, 0], phys[b, 1], phys[b, 2],
-                             delta[b], prm, res)
+            decide_frame_f32(prows, pm, vrows, vm, px, py, ph, delta[b], prm, res)
         else:
-            decide_frame(ps.rows, pm, vs.rows, vm, phys[b, 2], virt[b, 2], delta[b], prm, res)
-        g.rotation[b] = res[_R_ROT]
-        g.translation[b] = res[_R_TRANS]
-        g.curvature_rad_per_s[b] = res[_R_CURV]
+            decide_frame(prows, pm, vrows, vm, ph, vh, delta[b], prm, res)
+        g_rot[b] = res[_R_ROT]
+        g_trans[b] = res[_R_TRANS]
+        g_curv[b] = res[_R_CURV]
 
 
 class VisPolyState(NamedTuple):

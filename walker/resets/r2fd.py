@@ -56,16 +56,18 @@ class _EdgesF32(NamedTuple):
 
 @njit(cache=True)
 def _r2fd(slots, phys, virt, p, v, n_dirs, eps, corner_normal, out):
-    psegs = p.segs
+    # every array out of its struct once: a field read in the loop costs (reference counting)
+    psegs, pseg_obj, pn, puse, pix = p
+    vsegs, _, vn, vuse, vix = v
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
         py = phys[b, 1]
-        _, s, _ = engine_nearest_object(px, py, p.use, p.ix, psegs[b], p.seg_obj, p.n)
+        _, s, _ = engine_nearest_object(px, py, puse, pix, psegs[b], pseg_obj, pn)
         nx, ny = facing_normal(px, py, psegs[b, s, 0], psegs[b, s, 1], psegs[b, s, 2],
                                psegs[b, s, 3], corner_normal)
         dv = engine_ray_cast(virt[b, 0], virt[b, 1], math.cos(virt[b, 2]), math.sin(virt[b, 2]),
-                             v.use, v.ix, v.segs[b], v.n)
+                             vuse, vix, vsegs[b], vn)
         best = np.inf
         bx = nx  # no eligible direction cannot happen (half the circle faces away); fall back to n
         by = ny
@@ -75,7 +77,7 @@ def _r2fd(slots, phys, virt, p, v, n_dirs, eps, corner_normal, out):
             dy = math.sin(a)
             if dx * nx + dy * ny < eps:
                 continue
-            loss = abs(engine_ray_cast(px, py, dx, dy, p.use, p.ix, psegs[b], p.n) - dv)
+            loss = abs(engine_ray_cast(px, py, dx, dy, puse, pix, psegs[b], pn) - dv)
             if loss < best:
                 best = loss
                 bx = dx
@@ -96,12 +98,13 @@ def _r2fd_f32(slots, phys, virt, p, v, dirs, eps, corner_normal, out):
     rounded). Directions, ray distances and losses are float32; the first direction with the
     smallest loss wins (strict ``<``), as in their loop.
     """
-    psegs = p.segs
+    psegs, pseg_obj, pn, pns, pstatic, pbuf = p
+    vsegs, _, vn, vns, vstatic, vbuf = v
     for i in range(slots.shape[0]):
         b = slots[i]
         px = _F32(phys[b, 0])
         py = _F32(phys[b, 1])
-        _, s, _ = nearest_object(phys[b, 0], phys[b, 1], psegs[b], p.seg_obj, p.n)
+        _, s, _ = nearest_object(phys[b, 0], phys[b, 1], psegs[b], pseg_obj, pn)
         if corner_normal:
             n64x, n64y = facing_normal(phys[b, 0], phys[b, 1], psegs[b, s, 0], psegs[b, s, 1],
                                        psegs[b, s, 2], psegs[b, s, 3], True)
@@ -110,10 +113,10 @@ def _r2fd_f32(slots, phys, virt, p, v, dirs, eps, corner_normal, out):
         else:
             nx, ny = normal_to_point_f32(_F32(psegs[b, s, 0]), _F32(psegs[b, s, 1]),
                                          _F32(psegs[b, s, 2]), _F32(psegs[b, s, 3]), px, py)
-        mp = slot_walls_f32(p.static, psegs[b], p.n_static, p.n, p.buf)
-        mv = slot_walls_f32(v.static, v.segs[b], v.n_static, v.n, v.buf)
+        mp = slot_walls_f32(pstatic, psegs[b], pns, pn, pbuf)
+        mv = slot_walls_f32(vstatic, vsegs[b], vns, vn, vbuf)
         hx, hy = rad_2_vec_f32(_F32(virt[b, 2]))
-        dv = ray_distance_f32(_F32(virt[b, 0]), _F32(virt[b, 1]), hx, hy, v.buf, mv)
+        dv = ray_distance_f32(_F32(virt[b, 0]), _F32(virt[b, 1]), hx, hy, vbuf, mv)
         best = np.inf
         bx = np.float64(nx)  # no eligible direction cannot happen; fall back to n
         by = np.float64(ny)
@@ -122,7 +125,7 @@ def _r2fd_f32(slots, phys, virt, p, v, dirs, eps, corner_normal, out):
             dy = dirs[k, 1]
             if dx * nx + dy * ny < eps:
                 continue
-            loss = abs(ray_distance_f32(px, py, dx, dy, p.buf, mp) - dv)
+            loss = abs(ray_distance_f32(px, py, dx, dy, pbuf, mp) - dv)
             if loss < best:
                 best = loss
                 bx = np.float64(dx)
