@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -17,15 +18,47 @@ from walker.geometry.float32 import (
     slot_walls_f32,
     wall_buffers_f32,
 )
-from walker.geometry.visindex import engine_index, engine_nearest_object, engine_ray_cast
+from walker.geometry.visindex import (
+    EngineIndex,
+    IndexArrays,
+    engine_index,
+    engine_nearest_object,
+    engine_ray_cast,
+)
 from walker.observation import Observation
 from walker.params import Param
 from walker.resets.base import ResetPolicy
 
 
+class _Edges(NamedTuple):
+    """One environment's edges for :func:`_r2fd`: ``segs`` (B, M, 4), the first ``n`` used, and
+    its engine index (:func:`walker.geometry.visindex.engine_index`)."""
+
+    segs: np.ndarray
+    seg_obj: np.ndarray
+    n: int
+    use: bool | None
+    ix: IndexArrays
+
+
+class _EdgesF32(NamedTuple):
+    """One environment's edges for :func:`_r2fd_f32`: ``segs`` (B, M, 4), the first ``n`` used
+    and ``n_static`` static, and :func:`walker.geometry.float32.wall_buffers_f32`'s ``static``
+    walls and ``buf`` scratch."""
+
+    segs: np.ndarray
+    seg_obj: np.ndarray
+    n: int
+    n_static: int
+    static: np.ndarray
+    buf: np.ndarray
+
+
 @njit(cache=True)
-def _r2fd(slots, phys, virt, psegs, pseg_obj, pn, vsegs, vn, puse, pix, vuse, vix, n_dirs, eps,
-          corner_normal, out):
+def _r2fd(slots, phys, virt, p, v, n_dirs, eps, corner_normal, out):
+    # every array out of its struct once: a field read in the loop costs (reference counting)
+    psegs, pseg_obj, pn, puse, pix = p
+    vsegs, _, vn, vuse, vix = v
     for i in range(slots.shape[0]):
         b = slots[i]
         px = phys[b, 0]
@@ -57,8 +90,7 @@ _F32 = np.float32
 
 
 @njit(cache=True)
-def _r2fd_f32(slots, phys, virt, psegs, pseg_obj, pn, pns, pstatic, pbuf, vsegs, vn, vns,
-              vstatic, vbuf, dirs, eps, corner_normal, out):
+def _r2fd_f32(slots, phys, virt, p, v, dirs, eps, corner_normal, out):
     """R2FD as the authors' ``reset_to_forward_distance::reset`` computes it, in float32.
 
     The nearest edge is walker's (the same edge as theirs); its normal is their
@@ -66,6 +98,8 @@ def _r2fd_f32(slots, phys, virt, psegs, pseg_obj, pn, pns, pstatic, pbuf, vsegs,
     rounded). Directions, ray distances and losses are float32; the first direction with the
     smallest loss wins (strict ``<``), as in their loop.
     """
+    psegs, pseg_obj, pn, pns, pstatic, pbuf = p
+    vsegs, _, vn, vns, vstatic, vbuf = v
     for i in range(slots.shape[0]):
         b = slots[i]
         px = _F32(phys[b, 0])
@@ -134,6 +168,13 @@ class R2FD(ResetPolicy):
         ),
     }
 
+    def __init__(self, **params) -> None:
+        super().__init__(**params)
+        # until bound: the default rules' normal, each environment's own index, float64
+        self._corner: bool | None = None
+        self._index: tuple[EngineIndex, EngineIndex] | None = None
+        self._f32: tuple | None = None
+
     def bind(self, world, n_slots: int) -> None:
         super().bind(world, n_slots)
         choice = self.params["normal"]
@@ -149,18 +190,17 @@ class R2FD(ResetPolicy):
         ``simulation.arithmetic`` is ``authors`` (docs/model.md#arithmetic)."""
         out = np.empty((len(slots), 2))
         p, v = obs.physical, obs.virtual
-        corner = getattr(self, "_corner", None)
-        if corner is None:  # not bound: the default rules
-            corner = self.params["normal"] != "line"
-        f32 = getattr(self, "_f32", None)
-        if f32 is not None:
-            (pstatic, pbuf), (vstatic, vbuf), dirs = f32
-            _r2fd_f32(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs,
-                      p.n_static_segs, pstatic, pbuf, v.segs, v.n_segs, v.n_static_segs, vstatic,
-                      vbuf, dirs, _F32(R2FD_FACING_EPS), corner, out)
+        corner = self._corner if self._corner is not None else self.params["normal"] != "line"
+        if self._f32 is not None:
+            (pstatic, pbuf), (vstatic, vbuf), dirs = self._f32
+            _r2fd_f32(slots, obs.physical_pose, obs.virtual_pose,
+                      _EdgesF32(p.segs, p.seg_obj, p.n_segs, p.n_static_segs, pstatic, pbuf),
+                      _EdgesF32(v.segs, v.seg_obj, v.n_segs, v.n_static_segs, vstatic, vbuf),
+                      dirs, _F32(R2FD_FACING_EPS), corner, out)
             return out
-        pi, vi = getattr(self, "_index", None) or (engine_index(p.env), engine_index(v.env))
-        _r2fd(slots, obs.physical_pose, obs.virtual_pose, p.segs, p.seg_obj, p.n_segs, v.segs,
-              v.n_segs, pi.use, pi.arrays, vi.use, vi.arrays, R2FD_DIRECTIONS, R2FD_FACING_EPS,
-              corner, out)
+        pi, vi = self._index or (engine_index(p.env), engine_index(v.env))
+        _r2fd(slots, obs.physical_pose, obs.virtual_pose,
+              _Edges(p.segs, p.seg_obj, p.n_segs, pi.use, pi.arrays),
+              _Edges(v.segs, v.seg_obj, v.n_segs, vi.use, vi.arrays), R2FD_DIRECTIONS,
+              R2FD_FACING_EPS, corner, out)
         return out
