@@ -15,11 +15,13 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
-from walker.controllers.common import GainArrays, KernelCall, ObservedArrays, translation_clamps
+from walker.controllers.common import GainArrays, KernelCall, ObservedArrays
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
+    MAX_TRANSLATION_GAIN,
     MIN_ROTATION_GAIN,
+    MIN_TRANSLATION_GAIN,
 )
 from walker.geometry import ray_cast
 from walker.geometry.float32 import (
@@ -349,7 +351,12 @@ class ARC(BaseController):
               cite="docs/model.md#arc", doc="rotation target when the alignment got worse"),
         Param(name="max_rotation_gain", default=MAX_ROTATION_GAIN, kind=float, low=0.0, low_open=True,
               cite="docs/model.md#arc", doc="rotation target when the alignment did not worsen"),
-        *translation_clamps("P_N/V_N", "docs/model.md#arc; docs/model.md#thresholds"),
+        Param(name="min_translation_gain", default=MIN_TRANSLATION_GAIN, kind=float, low=0.0,
+              low_open=True, cite="docs/model.md#arc; docs/model.md#thresholds",
+              doc="lower clamp of P_N/V_N"),
+        Param(name="max_translation_gain", default=MAX_TRANSLATION_GAIN, kind=float, low=0.0,
+              low_open=True, cite="docs/model.md#arc; docs/model.md#thresholds",
+              doc="upper clamp of P_N/V_N"),
         Param(name="curvature_radius_m", default=CURVATURE_RADIUS_M, kind=float, low=0.0, low_open=True,
               unit="m", cite="docs/model.md#thresholds (7.5 m → 7.6394 °/s)",
               doc="full-strength curvature is 1/radius rad/s (per time, as the authors apply it)"),

@@ -18,11 +18,9 @@ import numba
 import numpy as np
 from numba import njit
 
-from walker.defaults import MAX_TRANSLATION_GAIN, MIN_TRANSLATION_GAIN
 from walker.observation import Gains, Observation
-from walker.params import Param
 
-__all__ = ["ObservedArrays", "GainArrays", "KernelCall", "start_slot", "translation_clamps"]
+__all__ = ["ObservedArrays", "GainArrays", "KernelCall", "start_slot"]
 
 
 class ObservedArrays(NamedTuple):
@@ -92,12 +90,3 @@ def start_slot(decide, delta, out, b):
     dth = delta[b, 2]
     dpos = math.hypot(delta[b, 0], delta[b, 1])
     return dth != 0.0 or dpos != 0.0, dth, dpos
-
-
-def translation_clamps(ratio: str, cite: str) -> tuple[Param, Param]:
-    """``min_translation_gain`` and ``max_translation_gain``, the perceptual clamps of the
-    translation gain ``ratio`` (docs/model.md#thresholds)."""
-    return (Param(name="min_translation_gain", default=MIN_TRANSLATION_GAIN, kind=float, low=0.0,
-                  low_open=True, cite=cite, doc=f"lower clamp of {ratio}"),
-            Param(name="max_translation_gain", default=MAX_TRANSLATION_GAIN, kind=float, low=0.0,
-                  low_open=True, cite=cite, doc=f"upper clamp of {ratio}"))

@@ -19,11 +19,13 @@ from numba import njit, types
 from numba.extending import overload
 
 from walker.controllers.base import BaseController, param_table
-from walker.controllers.common import GainArrays, KernelCall, ObservedArrays, translation_clamps
+from walker.controllers.common import GainArrays, KernelCall, ObservedArrays
 from walker.defaults import (
     CURVATURE_RADIUS_M,
     MAX_ROTATION_GAIN,
+    MAX_TRANSLATION_GAIN,
     MIN_ROTATION_GAIN,
+    MIN_TRANSLATION_GAIN,
 )
 from walker.errors import ConfigError
 from walker.geometry import signed_angle
@@ -492,7 +494,10 @@ class VisPoly(BaseController):
         Param(name="toward_rotation_gain", default=MAX_ROTATION_GAIN, kind=float, low=0.0, low_open=True,
               cite="docs/model.md#vispoly; paper §GetRedirectionGains",
               doc="rotation gain when turning toward v_o"),
-        *translation_clamps("the slice-length ratio", "docs/model.md#thresholds"),
+        Param(name="min_translation_gain", default=MIN_TRANSLATION_GAIN, kind=float, low=0.0,
+              low_open=True, cite="docs/model.md#thresholds", doc="lower clamp of the slice-length ratio"),
+        Param(name="max_translation_gain", default=MAX_TRANSLATION_GAIN, kind=float, low=0.0,
+              low_open=True, cite="docs/model.md#thresholds", doc="upper clamp of the slice-length ratio"),
         Param(name="curvature_radius_m", default=CURVATURE_RADIUS_M, kind=float, low=0.0, low_open=True,
               unit="m", cite="docs/model.md#thresholds (7.5 m → 7.6394 °/s); docs/differences.md#vispoly",
               doc="curvature is always at full strength, 1/radius rad/s toward v_o"),
