@@ -99,22 +99,23 @@ class APFArrays(NamedTuple):
 
 @njit(cache=True)
 def _apf_kernel(a, prm):
+    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, _, delta = a.obs
-    f = a.field
+    (segs, n_segs, ring_xy, ring_off, n_rings, obj_start, obj_kind, first_moving, centres,
+     moving_mode, gradient_mode, cand, cand_step, iscr, fscr) = a.field
     g_rot, g_trans, g_curv = a.gains
     dt = prm.dt
     for b in range(decide.shape[0]):
-        redirect, dth, dpos = start_slot(decide, delta, a.gains, b)
+        redirect, dth, dpos = start_slot(decide, delta, g_rot, g_trans, g_curv, b)
         if not redirect:
             continue
         px = phys[b, 0]
         py = phys[b, 1]
         hx = math.cos(phys[b, 2])
         hy = math.sin(phys[b, 2])
-        gx, gy, _ = descent_at(px, py, f.segs[b], f.n_segs, f.ring_xy[b], f.ring_off, f.n_rings,
-                               f.obj_start, f.obj_kind, f.first_moving, f.centres[b],
-                               f.moving_mode, f.gradient_mode, f.cand, f.cand_step, f.iscr,
-                               f.fscr)
+        gx, gy, _ = descent_at(px, py, segs[b], n_segs, ring_xy[b], ring_off, n_rings, obj_start,
+                               obj_kind, first_moving, centres[b], moving_mode, gradient_mode,
+                               cand, cand_step, iscr, fscr)
         phi = signed_angle(hx, hy, gx, gy)
         against = hx * gx + hy * gy < 0.0
         if not prm.openrdw:

@@ -1,11 +1,12 @@
 """What the bundled controllers' kernels share: the structs they take and the rules they have in common.
 
-A kernel takes ``typing.NamedTuple`` structs of named, typed fields (numba passes them by value and
-reads a field at no cost): :class:`ObservedArrays`, the observation's arrays; :class:`GainArrays`,
-the gain buffers it writes; a controller's own struct of scratch and memory; and one of its
-parameters. A compile-time switch (``True`` or ``None``, docs/model.md#compilation) stays an
-argument of its own: numba drops a branch ``if x is not None`` only for an argument ``x``, not for
-a field.
+A kernel takes ``typing.NamedTuple`` structs of named, typed fields (numba passes them by value):
+:class:`ObservedArrays`, the observation's arrays; :class:`GainArrays`, the gain buffers it
+writes; a controller's own struct of scratch and memory; and one of its parameters. A kernel
+takes the arrays out of its structs once, before its loop over the slots: a field read per slot
+costs reference counting. A compile-time switch (``True`` or ``None``, docs/model.md#compilation)
+stays an argument of its own: numba drops a branch ``if x is not None`` only for an argument
+``x``, not for a field.
 """
 
 from __future__ import annotations
@@ -80,15 +81,15 @@ class KernelCall:
 
 
 @njit(cache=True, inline="always")
-def start_slot(decide, delta, out, b):
+def start_slot(decide, delta, g_rot, g_trans, g_curv, b):
     """The start of a rule that redirects only a frame that turns or moves: does slot ``b``
-    decide this frame (its gains in ``out``, a :class:`GainArrays`, are then set to the identity)
-    and does its virtual entry ``delta[b]`` turn or move? ``(redirect, dθ, |Δp|)``."""
+    decide this frame (its gains are then set to the identity) and does its virtual entry
+    ``delta[b]`` turn or move? ``(redirect, dθ, |Δp|)``."""
     if not decide[b]:
         return False, 0.0, 0.0
-    out.rotation[b] = 1.0
-    out.translation[b] = 1.0
-    out.curvature_rad_per_s[b] = 0.0
+    g_rot[b] = 1.0
+    g_trans[b] = 1.0
+    g_curv[b] = 0.0
     dth = delta[b, 2]
     dpos = math.hypot(delta[b, 0], delta[b, 1])
     return dth != 0.0 or dpos != 0.0, dth, dpos

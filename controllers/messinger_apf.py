@@ -78,34 +78,34 @@ class MessingerArrays(NamedTuple):
 
 @njit(cache=True)
 def _kernel(a, prm):
+    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, _, delta = a.obs
-    f = a.field
-    c = f.force
-    g = a.gains
+    segs, n_edges, others, present, c = a.field
+    n_static = a.n_static
+    g_rot, g_trans, g_curv = a.gains
     radius = prm.curvature_radius_m
     dt = prm.dt
     for b in range(decide.shape[0]):
-        redirect, dth, dpos = start_slot(decide, delta, g, b)
+        redirect, dth, dpos = start_slot(decide, delta, g_rot, g_trans, g_curv, b)
         if not redirect:
             continue
         px = phys[b, 0]
         py = phys[b, 1]
-        fx, fy = messinger_force(px, py, phys[b, 2], f.segs[b], f.n_edges, f.others[b],
-                                 f.present[b], c.wall_weight, c.wall_exponent, c.user_exponent,
-                                 c.piece_m)
+        fx, fy = messinger_force(px, py, phys[b, 2], segs[b], n_edges, others[b], present[b],
+                                 c.wall_weight, c.wall_exponent, c.user_exponent, c.piece_m)
         phi = signed_angle(math.cos(phys[b, 2]), math.sin(phys[b, 2]), fx, fy)
         side = 1.0 if phi > 0.0 else -1.0  # Unity's sign(0) = +1 in OpenRDW: a tie is "right"
         if dth != 0.0:
             toward = (dth > 0.0) == (side > 0.0)
-            g.rotation[b] = _rotation_gain(dth, toward, prm.rotation_toward, prm.rotation_away,
+            g_rot[b] = _rotation_gain(dth, toward, prm.rotation_toward, prm.rotation_away,
                                            prm.rotation_cap * dt)
         else:
             rate = dpos / dt / radius
-            m = clearance(px, py, f.segs[b], a.n_static)
+            m = clearance(px, py, segs[b], n_static)
             if m < radius:
                 t = 1.0 - m / radius
                 rate = (1.0 - t) * rate + t * prm.proximity_rate
-            g.curvature_rad_per_s[b] = side * min(rate, prm.curvature_cap)
+            g_curv[b] = side * min(rate, prm.curvature_cap)
 
 
 class MessingerAPF(BaseController):

@@ -108,7 +108,9 @@ def s2c_pasumi_kernel(o, prm, out):
     virtual deltas); ``prm``: :class:`PasumiParams`; ``out``: the
     :class:`~walker.controllers.common.GainArrays` (physical/virtual; curvature rad/s, + = left).
     """
+    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, _, delta = o
+    g_rot, g_trans, g_curv = out
     cx = prm.cx
     cy = prm.cy
     for b in range(decide.shape[0]):
@@ -149,9 +151,9 @@ def s2c_pasumi_kernel(o, prm, out):
             r_f = d_t / prm.dampening_distance_m if d_t < prm.dampening_distance_m else 1.0
             curv = sign * prm.curvature * 0.5 * (h_f + r_f)
             trans = _translation(hx, hy, tx - px, ty - py, prm.translation_gain_away)
-        out.rotation[b] = rot
-        out.translation[b] = trans
-        out.curvature_rad_per_s[b] = curv
+        g_rot[b] = rot
+        g_trans[b] = trans
+        g_curv[b] = curv
 
 
 @njit(cache=True)
@@ -204,6 +206,7 @@ def s2c_rdwt_kernel(o, prm, mem, out):
     """
     decide, _, phys, _, delta = o
     phi_last, temp_on, temp_xy = mem
+    g_rot, g_trans, g_curv = out
     cx = prm.cx
     cy = prm.cy
     dt = prm.dt
@@ -282,10 +285,10 @@ def s2c_rdwt_kernel(o, prm, mem, out):
                     rot = min(max(r / den, g_min), g_max)
             elif d != 0.0:
                 curv = -phi / dt
-        out.rotation[b] = rot
-        out.translation[b] = (_translation(hx, hy, gx, gy, prm.translation_gain_away)
-                              if r == 0.0 and d != 0.0 else 1.0)
-        out.curvature_rad_per_s[b] = curv
+        g_rot[b] = rot
+        g_trans[b] = (_translation(hx, hy, gx, gy, prm.translation_gain_away)
+                      if r == 0.0 and d != 0.0 else 1.0)
+        g_curv[b] = curv
 
 
 class S2CPasumiState(NamedTuple):
