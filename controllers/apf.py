@@ -99,7 +99,6 @@ class APFArrays(NamedTuple):
 
 @njit(cache=True)
 def _apf_kernel(a, prm):
-    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, _, delta = a.obs
     (segs, n_segs, ring_xy, ring_off, n_rings, obj_start, obj_kind, first_moving, centres,
      moving_mode, gradient_mode, cand, cand_step, iscr, fscr) = a.field

@@ -141,7 +141,6 @@ def arc_kernel(a, prm, puse, vuse):
     True casts the rays through the index, with the same distances; None (small worlds): the
     sweeps, and the index's kernels are not compiled.
     """
-    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, first_frame, phys, virt, delta = a.obs
     psegs, pn, pix = a.physical
     vsegs, vn, vix = a.virtual

@@ -78,7 +78,6 @@ class MessingerArrays(NamedTuple):
 
 @njit(cache=True)
 def _kernel(a, prm):
-    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, _, delta = a.obs
     segs, n_edges, others, present, c = a.field
     n_static = a.n_static

@@ -108,7 +108,6 @@ def s2c_pasumi_kernel(o, prm, out):
     virtual deltas); ``prm``: :class:`PasumiParams`; ``out``: the
     :class:`~walker.controllers.common.GainArrays` (physical/virtual; curvature rad/s, + = left).
     """
-    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, _, delta = o
     g_rot, g_trans, g_curv = out
     cx = prm.cx

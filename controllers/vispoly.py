@@ -379,7 +379,6 @@ def vispoly_kernel(a, prm, f32, puse, vuse):
     to :mod:`walker.geometry.visindex` (:func:`~walker.geometry.visindex.engine_index`: big
     worlds only, the same rings; ``None``: the sweeps, and the index's kernels are not compiled).
     """
-    # every array out of its struct once: a field read per slot costs (reference counting)
     decide, _, phys, virt, delta = a.obs
     psegs, pn, pns, pix, pws, pfw, piw, pring, prows = a.physical
     vsegs, vn, vns, vix, vws, vfw, viw, vring, vrows = a.virtual
