@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 import walker
 from walker.errors import ConfigError
 from walker.simulation import experiment as E
+from walker.simulation import results as R
 from walker.simulation.experiment import ControllerSpec, Study, read_trials, run_study
 
 REPO = Path(__file__).resolve().parent.parent
@@ -122,7 +123,7 @@ def test_a_kill_while_repairing_a_torn_line_leaves_every_row(tmp_path, monkeypat
         write(Path(path).with_name(".aside.tmp"))
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(E, "atomic_write", killed)
+    monkeypatch.setattr(R, "atomic_write", killed)  # trials.csv's writer repairs it
     with pytest.raises(KeyboardInterrupt):
         run_study(_study(world, paths=4), out, workers=1)
     assert trials.read_bytes() == damaged  # never truncated in place
