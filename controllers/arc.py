@@ -23,7 +23,7 @@ from walker.defaults import (
     MIN_ROTATION_GAIN,
     MIN_TRANSLATION_GAIN,
 )
-from walker.geometry import ray_cast
+from walker.geometry import MovingPolygons, scene_ray_cast
 from walker.geometry.float32 import (
     curvature_deg_f32,
     rad_2_vec_f32,
@@ -32,7 +32,7 @@ from walker.geometry.float32 import (
     wall_buffers_f32,
 )
 from walker.geometry.visindex import EngineIndex, IndexArrays, engine_index, engine_ray_cast
-from walker.observation import Gains, Observation, compiled_decide
+from walker.observation import EnvView, Gains, Observation, compiled_decide
 from walker.params import Param
 from walker.world import World
 
@@ -78,12 +78,24 @@ class ARCParams(NamedTuple):
 
 class RayScene(NamedTuple):
     """One environment's edges for :func:`arc_kernel`'s rays: ``segs`` (B, M, 4) with the first
-    ``n`` used, and its index (:func:`walker.geometry.visindex.engine_index`; queried only when
-    the kernel's switch for it is True)."""
+    ``n`` used, ``ring_xy`` (B, R, 2) and where the moving polygons are in them (``moving``: the
+    sweep's prune, :func:`walker.geometry.scene_ray_cast`), and its index
+    (:func:`walker.geometry.visindex.engine_index`; queried only when the kernel's switch for it
+    is True)."""
 
     segs: np.ndarray
     n: int
+    ring_xy: np.ndarray
+    moving: MovingPolygons
     ix: IndexArrays
+
+    @classmethod
+    def of(cls, view: EnvView, ix: IndexArrays) -> RayScene:
+        env = view.env
+        return cls(view.segs, view.n_segs, view.ring_xy,
+                   MovingPolygons(env.ring_off, env.n_static_segs, env.n_static_rings,
+                                  view.n_rings, np.ascontiguousarray(env.moving_radii,
+                                                                     dtype=np.float64)), ix)
 
 
 class WallsF32(NamedTuple):
@@ -113,7 +125,7 @@ class ARCArrays(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def _three_rays(pose, segs, n, use, ix):
+def _three_rays(pose, segs, n, ring_xy, moving, use, ix):
     """Free distance forward, right (h_y, −h_x) and left (−h_y, h_x) of ``pose`` (docs/model.md#arc);
     through the index ``ix`` if ``use`` (equal values)."""
     hx = math.cos(pose[2])
@@ -127,8 +139,9 @@ def _three_rays(pose, segs, n, use, ix):
                 engine_ray_cast(x, y, hy, -hx, use, ix, segs, n),
                 engine_ray_cast(x, y, -hy, hx, use, ix, segs, n))
     # the sweep: one test here, not one per ray (the index tuple stays unpassed)
-    return (ray_cast(x, y, hx, hy, segs, n), ray_cast(x, y, hy, -hx, segs, n),
-            ray_cast(x, y, -hy, hx, segs, n))
+    return (scene_ray_cast(x, y, hx, hy, segs, ring_xy, moving),
+            scene_ray_cast(x, y, hy, -hx, segs, ring_xy, moving),
+            scene_ray_cast(x, y, -hy, hx, segs, ring_xy, moving))
 
 
 @njit(cache=True)
@@ -144,8 +157,8 @@ def arc_kernel(a, prm, puse, vuse):
     sweeps, and the index's kernels are not compiled.
     """
     decide, first_frame, phys, virt, delta = a.obs
-    psegs, pn, pix = a.physical
-    vsegs, vn, vix = a.virtual
+    psegs, pn, pring, pmoving, pix = a.physical
+    vsegs, vn, vring, vmoving, vix = a.virtual
     prev_loss = a.prev_loss
     prev_gain = a.prev_gain
     g_rot, g_trans, g_curv = a.gains
@@ -156,8 +169,8 @@ def arc_kernel(a, prm, puse, vuse):
         if not decide[b]:
             continue
         # 1. rays from the pre-update poses
-        p_n, p_e, p_w = _three_rays(phys[b], psegs[b], pn, puse, pix)
-        v_n, v_e, v_w = _three_rays(virt[b], vsegs[b], vn, vuse, vix)
+        p_n, p_e, p_w = _three_rays(phys[b], psegs[b], pn, pring[b], pmoving, puse, pix)
+        v_n, v_e, v_w = _three_rays(virt[b], vsegs[b], vn, vring[b], vmoving, vuse, vix)
         l_n = p_n - v_n
         l_e = p_e - v_e
         l_w = p_w - v_w
@@ -468,6 +481,5 @@ class ARC(BaseController):
     def _state(self, obs: Observation, first: np.ndarray) -> ARCState:
         p, v = obs.physical, obs.virtual
         pi, vi = self._index
-        arrays = self._arrays(obs, first, RayScene(p.segs, p.n_segs, pi.arrays),
-                              RayScene(v.segs, v.n_segs, vi.arrays))
+        arrays = self._arrays(obs, first, RayScene.of(p, pi.arrays), RayScene.of(v, vi.arrays))
         return ARCState(arrays, self._prm, pi.use, vi.use)

@@ -115,7 +115,8 @@ class _Audit:
             e = m.env
             for b in np.flatnonzero(live):
                 if K.moving_clearance(xy[b, 0], xy[b, 1], m.segs[b], m.ring_xy[b], e.ring_off,
-                                      e.n_static_segs, e.n_static_rings, e.n_rings) < 0:
+                                      e.n_static_segs, e.n_static_rings, e.n_rings,
+                                      m.arrays.radii) < 0:
                     self.inside += 1
 
 

@@ -136,3 +136,68 @@ def test_ring_segments_orientation():
     for seg in outer:
         assert g.orientation(*seg, 0.5, 0.5) == -1
     assert len(inner) == len(outer) == 4
+
+
+# --- the moving polygons' bounding-circle prunes (walker.geometry.scene_ray_cast,
+# walker.simulation.frame.moving_clearance): the same values as testing every edge ---------------
+
+def _placed_scene(polys):
+    """A unit-square room (static edges) and the regular polygons ``polys`` ((cx, cy, r, sides))
+    placed by walker.world.place_polygon: ``(segs, ring_xy, MovingPolygons)``."""
+    from walker.world import place_polygon, unit_polygon
+
+    room = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], dtype=float)
+    n_static = 4
+    sides = [p[3] for p in polys]
+    segs = np.zeros((n_static + sum(sides), 4))
+    ring_xy = np.zeros((4 + sum(sides), 2))
+    ring_xy[:4] = room
+    segs[:4] = np.hstack([room, np.roll(room, -1, axis=0)])
+    ring_off = np.cumsum([0, 4] + sides).astype(np.int64)
+    unit = np.empty((max(sides, default=3), 2))
+    s0, v0 = n_static, 4
+    for cx, cy, r, n in polys:
+        unit_polygon(n, unit)
+        place_polygon(segs, ring_xy, cx, cy, r, unit, n, s0, v0)
+        s0 += n
+        v0 += n
+    mp = g.MovingPolygons(ring_off, n_static, 1, 1 + len(polys),
+                          np.array([p[2] for p in polys], dtype=float))
+    return segs, ring_xy, mp
+
+
+_polygons = st.lists(st.tuples(st.floats(-5, 15), st.floats(-5, 15), st.floats(0.05, 3.0),
+                               st.integers(3, 32))
+                     | st.just((1000.0, 1000.0, 0.25, 16)),  # a parked user
+                     min_size=0, max_size=8)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_polygons, st.floats(-5, 15), st.floats(-5, 15), st.floats(-4, 4),
+       st.integers(-1, 7), st.integers(0, 31))
+def test_scene_ray_cast_equals_every_edge(polys, ox, oy, angle, aim, vertex):
+    segs, ring_xy, mp = _placed_scene(polys)
+    if 0 <= aim < len(polys):  # aim at a vertex of one polygon: grazing and corner hits
+        v = mp.ring_off[1 + aim] + vertex % polys[aim][3]
+        angle = math.atan2(ring_xy[v, 1] - oy, ring_xy[v, 0] - ox)
+    dx, dy = math.cos(angle), math.sin(angle)
+    assert g.scene_ray_cast(ox, oy, dx, dy, segs, ring_xy, mp) == g.ray_cast(
+        ox, oy, dx, dy, segs, len(segs))
+
+
+@settings(max_examples=300, deadline=None)
+@given(_polygons, st.floats(-5, 15), st.floats(-5, 15), st.integers(-1, 7), st.integers(0, 31))
+def test_moving_clearance_equals_every_edge(polys, px, py, near, vertex):
+    from walker.simulation.frame import moving_clearance
+
+    segs, ring_xy, mp = _placed_scene(polys)
+    if 0 <= near < len(polys):  # on a vertex of one polygon
+        v = mp.ring_off[1 + near] + vertex % polys[near][3]
+        px, py = ring_xy[v]
+    expected = np.inf
+    for k in range(1, mp.n_rings):
+        a, b = mp.ring_off[k], mp.ring_off[k + 1]
+        d = g.clearance_range(px, py, segs, a, b)  # 4 static edges and 4 static ring vertices
+        expected = min(expected, -d if g.point_in_ring(px, py, ring_xy, a, b) else d)
+    assert moving_clearance(px, py, segs, ring_xy, mp.ring_off, 4, 1, mp.n_rings,
+                            mp.radii) == expected

@@ -22,6 +22,7 @@ Array conventions
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -38,6 +39,10 @@ __all__ = [
     "closest_point_on_segment",
     "point_segment_distance",
     "ray_segment_distance",
+    "MovingPolygons",
+    "PRUNE_MARGIN_M",
+    "placed_polygon_centre",
+    "scene_ray_cast",
     "ray_cast",
     "point_in_ring",
     "is_legal",
@@ -191,6 +196,65 @@ def ray_cast(ox: float, oy: float, dx: float, dy: float, segs: np.ndarray, n: in
         t = ray_segment_distance(ox, oy, dx, dy, segs[i, 0], segs[i, 1], segs[i, 2], segs[i, 3])
         if t < best:
             best = t
+    return best
+
+
+PRUNE_MARGIN_M = 1e-6
+"""Slack of the moving polygons' bounding-circle prunes (:func:`scene_ray_cast`,
+:func:`walker.simulation.frame.moving_clearance`): far above the rounding of the queries in
+float64 at room scale and at the parking distance (below 1e-9 m), far below any distance the
+simulation compares."""
+
+
+class MovingPolygons(NamedTuple):
+    """Where one environment's moving polygons are in its ``segs`` / ``ring_xy`` (the same for
+    every slot): moving ring k (``n_static_rings <= k < n_rings``) is a regular polygon of
+    circumradius ``radii[k - n_static_rings]`` placed by :func:`walker.world.place_polygon`, its
+    edges following the ``n_static_segs`` static ones in ring order."""
+
+    ring_off: np.ndarray
+    n_static_segs: int
+    n_static_rings: int
+    n_rings: int
+    radii: np.ndarray
+
+
+@njit(cache=True, inline="always")
+def placed_polygon_centre(ring_xy: np.ndarray, v: int, r: float) -> tuple[float, float]:
+    """The centre of the polygon :func:`walker.world.place_polygon` put at ``ring_xy[v:]`` with
+    radius r (its vertex 0 is centre + (r, 0)), to within an ulp of the coordinates."""
+    return ring_xy[v, 0] - r, ring_xy[v, 1]
+
+
+@njit(cache=True)
+def scene_ray_cast(ox: float, oy: float, dx: float, dy: float, segs: np.ndarray,
+                   ring_xy: np.ndarray, mp: MovingPolygons) -> float:
+    """:func:`ray_cast` over the static edges and the moving polygons ``mp`` (one slot's ``segs``
+    and ``ring_xy``), the same value.
+
+    Every point q of a moving polygon lies within its radius r of its centre c, so a hit on it has
+    ``t = (q - o)·d >= (c - o)·d - r`` and lies on the ray within r of c: a polygon whose circle
+    the ray misses, or whose nearest possible hit is beyond the best found, by more than
+    :data:`PRUNE_MARGIN_M`, cannot give the nearest hit and its edges are not tested."""
+    best = ray_cast(ox, oy, dx, dy, segs, mp.n_static_segs)
+    ring_off, radii = mp.ring_off, mp.radii
+    e = mp.n_static_segs
+    for k in range(mp.n_static_rings, mp.n_rings):
+        a = ring_off[k]
+        n = ring_off[k + 1] - a
+        r = radii[k - mp.n_static_rings]
+        cx, cy = placed_polygon_centre(ring_xy, a, r)
+        wx = cx - ox
+        wy = cy - oy
+        along = wx * dx + wy * dy
+        reach = r + PRUNE_MARGIN_M
+        if abs(wx * dy - wy * dx) <= reach and along >= -reach and along - reach < best:
+            for i in range(e, e + n):
+                t = ray_segment_distance(ox, oy, dx, dy, segs[i, 0], segs[i, 1], segs[i, 2],
+                                         segs[i, 3])
+                if t < best:
+                    best = t
+        e += n
     return best
 
 

@@ -33,10 +33,12 @@ import numpy as np
 from numba import njit
 
 from walker.geometry import (
+    PRUNE_MARGIN_M,
     clearance_range,
     facing_normal,
     is_legal,
     nearest_object,
+    placed_polygon_centre,
     point_in_ring,
     point_segment_distance,
     segments_intersect,
@@ -461,16 +463,30 @@ D_STATIC, D_MOVING, D_VIRTUAL_STATIC, D_VIRTUAL_MOVING = 0, 1, 2, 3  # columns o
 
 
 @njit(cache=True)
-def moving_clearance(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings):
+def moving_clearance(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings,
+                     radii):
     """The centre's signed distance to the nearest moving polygon (moving ring k's edges follow
-    the static ones in ring order): negative inside one, ``inf`` without any."""
+    the static ones in ring order): negative inside one, ``inf`` without any.
+
+    Moving polygon k is regular of circumradius ``radii[k]``
+    (:class:`walker.geometry.MovingPolygons`), so every point of it is within r of its centre c
+    and its distance from p is at least |p - c| - r: a polygon whose bound exceeds the nearest
+    distance found by more than :data:`walker.geometry.PRUNE_MARGIN_M` cannot be nearer and is
+    not measured, and p farther than r from c is outside it (the same answer as measuring every
+    edge)."""
     dm = np.inf
     e = n_static_segs
     for k in range(n_static_rings, n_rings):
         a = ring_off[k]
         n = ring_off[k + 1] - a
+        r = radii[k - n_static_rings]
+        cx, cy = placed_polygon_centre(ring_xy, a, r)
+        bound = math.hypot(px - cx, py - cy) - r - PRUNE_MARGIN_M
+        if bound > dm:
+            e += n
+            continue
         d = clearance_range(px, py, segs, e, e + n)
-        if point_in_ring(px, py, ring_xy, a, a + n):
+        if bound <= 0.0 and point_in_ring(px, py, ring_xy, a, a + n):
             d = -d
         if d < dm:
             dm = d
@@ -479,7 +495,8 @@ def moving_clearance(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_ri
 
 
 @njit(cache=True)
-def signed_clearances(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings):
+def signed_clearances(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings, n_rings,
+                      radii):
     """The centre's signed distances ``(static, moving)`` (docs/model.md#contact-truth): to the
     static solid (walls and static obstacles) and to the nearest moving polygon
     (:func:`moving_clearance`), negative where the centre is inside it (beyond a wall, inside an
@@ -488,7 +505,7 @@ def signed_clearances(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_r
     if not is_legal(px, py, ring_xy, ring_off, n_static_rings):
         ds = -ds
     return ds, moving_clearance(px, py, segs, ring_xy, ring_off, n_static_segs, n_static_rings,
-                                n_rings)
+                                n_rings, radii)
 
 
 @njit(cache=True)
@@ -498,7 +515,7 @@ def measure(sel, xy, e, dist, col, use_index):
     static part through the visibility index (a big world, docs/visindex.md#engine; the same
     distances). ``use_index`` None compiles only the sweeps
     (:class:`walker.geometry.visindex.EngineIndex`)."""
-    h, ring_xy, segs, g, ix = e.h, e.ring_xy, e.segs, e.geo, e.ix
+    h, ring_xy, segs, g, ix, radii = e.h, e.ring_xy, e.segs, e.geo, e.ix, e.radii
     for b in range(sel.shape[0]):
         if not sel[b]:
             continue
@@ -510,11 +527,12 @@ def measure(sel, xy, e, dist, col, use_index):
                 ds = -ds
             dist[b, col] = ds
             dist[b, col + 1] = moving_clearance(px, py, segs[b], ring_xy[b], g.ring_off,
-                                                g.n_static_segs, g.n_static_rings, g.n_rings)
+                                                g.n_static_segs, g.n_static_rings, g.n_rings,
+                                                radii)
         else:
             dist[b, col], dist[b, col + 1] = signed_clearances(
                 px, py, segs[b], ring_xy[b], g.ring_off, g.n_static_segs, g.n_static_rings,
-                g.n_rings)
+                g.n_rings, radii)
 
 
 @njit(cache=True, inline="always")
