@@ -195,3 +195,29 @@ def test_a_driver_and_plugins_are_checked_against_their_protocols(room):
     with pytest.raises(ConfigError, match="not a walker driver"):
         _sim(room, "none", driver=object())
     assert type(_sim(room, "none").driver) is SimulatedWalker
+
+
+@pytest.mark.parametrize("controller", ["arc", "vispoly", "apf", "s2c"])
+def test_a_tracked_session_decides_the_same_compiled_or_in_python(room, controller):
+    """The tracking driver's gains are the controller's: a session deciding in the compiled
+    loop (the default) and one deciding in Python (``SimOptions(fused=False)``) give the same
+    virtual poses, gains and resets for a walk that meets the walls."""
+    outs = []
+    for fused in (True, False):
+        c = make_controller(controller)
+        sim = BatchSimulation(room, c, make_reset_policy(c.default_reset), seed=0, n_slots=1,
+                              options=SimOptions(fused=fused), driver=TrackedPoses())
+        session = Session(sim, [start_trial(Pose(x_m=0.0, y_m=-1.0, heading_rad=0.4),
+                                            Pose(x_m=0.0, y_m=0.0, heading_rad=0.0))])
+        x, y, h, rows = 0.0, -1.0, 0.4, []
+        for _ in range(900):
+            if sim.mode[0] == 1:
+                h += math.copysign(min(abs(sim.turn_left[0, 0]), 0.05), sim.turn_left[0, 1])
+            else:
+                x, y = x + 0.03 * math.cos(h), y + 0.03 * math.sin(h)
+            out = session.frame(physical_pose=[[x, y, h]])
+            rows.append([*out.virtual_pose[0], sim.g_rot[0], sim.g_trans[0], sim.g_curv[0],
+                         out.reset_started[0]])
+        outs.append((np.array(rows), session.end()[0].resets))
+    assert outs[0][1] == outs[1][1] > 0
+    assert np.array_equal(outs[0][0], outs[1][0])

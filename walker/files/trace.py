@@ -11,7 +11,8 @@ from walker.files.atomic import atomic_write
 from walker.simulation.frame import TRACE_COLUMNS
 from walker.simulation.sim import TrialResult
 
-__all__ = ["write_trace", "read_trace", "MODE_NAMES", "trace_name"]
+__all__ = ["write_trace", "read_trace", "MODE_NAMES", "trace_name", "trace_cells",
+           "trace_file_name"]
 
 MODE_NAMES = ("walk", "turn", "reset", "still")
 """Trace ``mode`` codes 0..3."""
@@ -19,9 +20,27 @@ MODE_NAMES = ("walk", "turn", "reset", "still")
 _INT_COLUMNS = {"frame", "reset_started"}
 
 
+def trace_cells(row: np.ndarray) -> list[str]:
+    """One trace row (:data:`~walker.simulation.frame.TRACE_COLUMNS`) as the CSV's cells."""
+    cells = []
+    for name, v in zip(TRACE_COLUMNS, row, strict=True):
+        if name == "mode":
+            cells.append(MODE_NAMES[int(v)])
+        elif name in _INT_COLUMNS:
+            cells.append(str(int(v)))
+        else:
+            cells.append(repr(float(v)))
+    return cells
+
+
 def trace_name(result: TrialResult) -> str:
-    safe = "".join(c if c.isalnum() or c in "-_=," else "_" for c in result.controller)
-    return f"{result.world}_{safe}_path{result.path:04d}.csv"
+    return trace_file_name(result.world, result.controller, result.path)
+
+
+def trace_file_name(world: str, controller: str, path: int) -> str:
+    """The trace file's name of trial ``path`` of ``controller`` in ``world``."""
+    safe = "".join(c if c.isalnum() or c in "-_=," else "_" for c in controller)
+    return f"{world}_{safe}_path{path:04d}.csv"
 
 
 def write_trace(folder: str | Path, result: TrialResult) -> Path:
@@ -51,16 +70,7 @@ def write_trace(folder: str | Path, result: TrialResult) -> Path:
             w.writerow([*TRACE_COLUMNS, *extra_names])
             ext = np.hstack(extra) if extra else np.empty((len(result.trace), 0))
             for row, more in zip(result.trace, ext, strict=True):
-                cells = []
-                for name, v in zip(TRACE_COLUMNS, row, strict=True):
-                    if name == "mode":
-                        cells.append(MODE_NAMES[int(v)])
-                    elif name in _INT_COLUMNS:
-                        cells.append(str(int(v)))
-                    else:
-                        cells.append(repr(float(v)))
-                cells += [repr(float(v)) for v in more]
-                w.writerow(cells)
+                w.writerow(trace_cells(row) + [repr(float(v)) for v in more])
 
     atomic_write(path, write)
     return path

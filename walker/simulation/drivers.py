@@ -42,6 +42,9 @@ class Driver(Protocol):
     tracked: ClassVar[bool]
     """True: the physical pose of each frame comes from outside (Session.frame's
     ``physical_pose``); False: from the path follower."""
+    controller_gains: ClassVar[bool]
+    """True: :meth:`gains` is the controller's ``decide``, so the loop may decide in the
+    controller's compiled form instead (the same gains; one call into the loop per frame)."""
 
     def gains(self, sim: Simulation) -> Gains:
         """This frame's gains for the slots with ``sim.obs.decide`` (called once per frame,
@@ -53,6 +56,7 @@ class SimulatedWalker:
 
     name: ClassVar[str] = "walker"
     tracked: ClassVar[bool] = False
+    controller_gains: ClassVar[bool] = True
 
     def gains(self, sim: Simulation) -> Gains:
         return sim.controller.decide(sim.obs)
@@ -64,6 +68,7 @@ class AgentActions:
 
     name: ClassVar[str] = "agent"
     tracked: ClassVar[bool] = False
+    controller_gains: ClassVar[bool] = False
 
     def __init__(self) -> None:
         self.action: Gains | None = None
@@ -80,6 +85,7 @@ class TrackedPoses:
 
     name: ClassVar[str] = "tracked"
     tracked: ClassVar[bool] = True
+    controller_gains: ClassVar[bool] = True
 
     def gains(self, sim: Simulation) -> Gains:
         return sim.controller.decide(sim.obs)

@@ -111,8 +111,10 @@ class Session:
             sim.take_gains(self.driver.gains(sim))
             sim._run(None, 1, reference=False, resume=PHASE_MOVE)
             self._paused = False
-        else:
-            sim._run(None, 1, reference=False)
+        else:  # the controller's compiled decide where it has one (sim._fused; equal gains)
+            sim._run(sim._fused if self.driver.controller_gains else None, 1, reference=False)
+        if sim.options.trace:
+            sim._record()
         for b in np.flatnonzero(sim.done & sim.live):
             self._finish(int(b))
         resetting = sim.mode == MODE_RESET
@@ -127,6 +129,29 @@ class Session:
         self._results[b] = self.sim._result(b)
         self.sim.live[b] = False
 
+    def start(self, b: int, trial: TrialPath) -> None:
+        """Start ``trial`` in slot ``b`` (one user's slot) while the others walk on: a person
+        joining a live room (docs/live.md). The slot must not be walking a trial."""
+        sim = self.sim
+        if sim.live[b]:
+            raise ConfigError(f"slot {b} is walking a trial; finish it first")
+        sim._load(b, trial)
+        if self.driver.tracked:
+            sim.n_entries[b] = OPEN_ENDED
+            sim.tracked[b] = sim.phys[b]
+        if sim.users > 1:
+            group = sim._group_mask(b // sim.users)
+            sim._place_users(group, set_old=True)
+            sim._place_users(group, set_old=True)
+
+    def finish(self, b: int) -> TrialResult:
+        """End slot ``b``'s trial now (a person leaving a live room); its result. The slot's
+        body leaves the room (docs/model.md#users)."""
+        if not self.sim.live[b]:
+            raise ConfigError(f"slot {b} is not walking a trial")
+        self._finish(b)
+        return self._results.pop(b)
+
     def end(self) -> list[TrialResult]:
         """End every trial still walking; every trial's result, in slot order."""
         for b in np.flatnonzero(self.sim.live):
@@ -134,8 +159,9 @@ class Session:
         return [self._results[b] for b in sorted(self._results)]
 
 
-def start_trial(physical: Pose, virtual: Pose, path_index: int = 0) -> TrialPath:
+def start_trial(physical: Pose, virtual: Pose, path_index: int = 0, user: int = 0) -> TrialPath:
     """A trial for a tracking driver: the user's first physical and virtual poses (the path is
     the tracked motion, so it holds only the virtual start)."""
     return TrialPath(path_index=path_index, physical_start=physical, virtual_start=virtual,
-                     entries=np.array([[virtual.x_m, virtual.y_m, virtual.heading_rad]]))
+                     entries=np.array([[virtual.x_m, virtual.y_m, virtual.heading_rad]]),
+                     user=user)

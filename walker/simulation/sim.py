@@ -818,25 +818,30 @@ class BatchSimulation:
         escape_directions(slots, dirs, self.phys, self.pm.segs, rule, walk_only, changed)
         self.escaped[slots] += changed
 
+    def trace_row(self, b: int) -> np.ndarray:
+        """Slot b's trace row of the frame just run (columns
+        :data:`walker.simulation.frame.TRACE_COLUMNS`)."""
+        resetting = self.mode[b] == K.MODE_RESET
+        dth, dpos = self.delta[b, 2], math.hypot(self.delta[b, 0], self.delta[b, 1])
+        code = 2 if resetting else (0 if dpos else (1 if dth else 3))
+        if self.decide[b]:
+            g = (self.g_rot[b], self.g_trans[b], self.g_curv[b])
+        else:
+            g = (self.reset_gain[b], 1.0, 0.0)
+        f = self.frames[b] - 1
+        return np.array([f, f * self.dt, *self.phys[b], *self.virt[b], code, *g,
+                         float(self.start[b]), *self.contact[b]], dtype=np.float64)
+
     def _record(self) -> None:
         for b in np.flatnonzero(self.live):
-            resetting = self.mode[b] == K.MODE_RESET
-            dth, dpos = self.delta[b, 2], math.hypot(self.delta[b, 0], self.delta[b, 1])
-            code = 2 if resetting else (0 if dpos else (1 if dth else 3))
-            if self.decide[b]:
-                g = (self.g_rot[b], self.g_trans[b], self.g_curv[b])
-            else:
-                g = (self.reset_gain[b], 1.0, 0.0)
-            f = self.frames[b] - 1
+            row = self.trace_row(int(b))
+            f = int(row[0])
             if self.contact[b].any():  # which objects: pymunk's shape queries
                 for name, space in (("physical", self.phys_space), ("virtual", self.virt_space)):
                     for role, obj in space.touching(int(b)):
                         self._contact_log[b].append(ContactEvent(
-                            frame=int(f), space=name, shape=_SHAPE_NAMES[role], obj=obj))
-            self._traces[b].append(np.array([
-                f, f * self.dt, *self.phys[b], *self.virt[b], code, *g, float(self.start[b]),
-                *self.contact[b],
-            ], dtype=np.float64))
+                            frame=f, space=name, shape=_SHAPE_NAMES[role], obj=obj))
+            self._traces[b].append(row)
             for name, m in (("physical", self.pm), ("virtual", self.vm)):
                 if m.k:
                     self._mtraces[b][name].append(m.centres[b].copy())
