@@ -15,6 +15,7 @@ nav:
   - Studies: studies.md
   - Model: model.md
   - Drivers: drivers.md
+  - Live sessions: live.md
   - Visibility index: visindex.md
   - Controllers: controllers.md
   - Resets: resets.md

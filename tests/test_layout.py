@@ -12,7 +12,8 @@ Floors (a module may import its own floor and those below it):
 4. ``walker.files.worldfile`` (it checks settings against the plugins' parameter tables),
    ``walker.files.bundle``, ``walker.files.worldgen``, ``walker.files.bigworlds``,
    ``walker.simulation``
-5. ``walker.files.studyfile``, ``walker.files.trace``, ``walker.analysis``, ``walker.pictures``
+5. ``walker.files.studyfile``, ``walker.files.trace``, ``walker.analysis``, ``walker.pictures``,
+   ``walker.live`` (live rooms: a session of the simulation, recorded as traces)
 6. ``walker.cli``, ``walker`` (the front door)
 
 Imports inside functions count too: a lazy import hides a cycle from Python, not from a reader.
@@ -34,7 +35,8 @@ FLOORS = [
     ("walker.paths", "walker.resets", "walker.controllers"),
     ("walker.files.worldfile", "walker.files.worldgen", "walker.files.bundle",
      "walker.files.bigworlds", "walker.simulation"),
-    ("walker.files.studyfile", "walker.files.trace", "walker.analysis", "walker.pictures"),
+    ("walker.files.studyfile", "walker.files.trace", "walker.analysis", "walker.pictures",
+     "walker.live"),
     ("walker.cli", "walker"),
 ]
 

@@ -14,6 +14,7 @@ import math
 from walker.params import Param
 
 __all__ = [
+    "LIVE_PARAMS",
     "USER_PARAMS",
     "MAX_USERS",
     "MAX_PATHS",
@@ -107,6 +108,41 @@ USER_PARAMS: dict[str, Param] = {
                   "path in their own copy of the virtual world"),
     )
 }
+
+# --- live sessions (docs/live.md) ---------------------------------------------------------------
+LIVE_PARAMS: dict[str, Param] = {
+    p.name: p
+    for p in (
+        Param(name="rate_hz", default=90.0, kind=float, low=1.0, high=1000.0, unit="Hz",
+              cite="docs/live.md#frames (the refresh rate of common headsets)",
+              doc="frames per second of a live room: its timestep is 1/rate"),
+        Param(name="max_jump_m", default=0.5, kind=float, low=0.0, low_open=True, unit="m",
+              cite="docs/live.md#safety (10x a 1.4 m/s walk's step at 10 Hz)",
+              doc="a tracked position that moves farther than this in one pose is lost tracking"),
+        Param(name="max_turn_deg", default=90.0, kind=float, low=0.0, low_open=True,
+              high=180.0, unit="deg", cite="docs/live.md#safety",
+              doc="a tracked heading that turns more than this in one pose is lost tracking"),
+        Param(name="late_s", default=0.1, kind=float, low=0.0, low_open=True, unit="s",
+              cite="docs/live.md#safety",
+              doc="a pose that arrives later than this after it was taken is late (warned)"),
+        Param(name="stale_s", default=0.5, kind=float, low=0.0, low_open=True, unit="s",
+              cite="docs/live.md#safety",
+              doc="a pose older than this is stale: not applied, the client is told to stop"),
+        Param(name="linger_s", default=5.0, kind=float, low=0.0, unit="s",
+              cite="docs/live.md#safety",
+              doc="a disconnected user's body stays in the room this long, then leaves"),
+        Param(name="behind_frames", default=3, kind=int, low=1, high=1000,
+              cite="docs/live.md#safety",
+              doc="the server is behind when a pose waited this many frame periods"),
+        Param(name="warn_clearance_m", default=0.3, kind=float, low=0.0, unit="m",
+              cite="docs/live.md#answers",
+              doc="a contact warning when the body comes this close to a physical obstacle"),
+        Param(name="max_message_bytes", default=16384, kind=int, low=256, high=1_000_000,
+              cite="docs/live.md#protocol",
+              doc="a longer message is refused with an error (the room goes on)"),
+    )
+}
+"""The safety rules and limits of ``walker serve`` (docs/live.md#safety)."""
 
 # --- path models (docs/model.md#paths) -----------------------------------------------------------
 PATH_RNGS = ("numpy", "c_rand")

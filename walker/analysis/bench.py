@@ -19,6 +19,7 @@ from types import MappingProxyType
 import numpy as np
 from numba import njit
 
+from walker.analysis.livebench import rss_mb
 from walker.geometry.visibility import visibility_kernel_ws
 from walker.paths import sample_point, trial_streams
 from walker.resets import make_reset_policy
@@ -28,7 +29,7 @@ from walker.world import World
 __all__ = ["BenchRow", "BenchSettings", "ROWS", "USERS", "USERS_CONTROLLERS", "bench_frames", "bench_users",
            "bench_visibility", "run_benchmarks", "format_rows"]
 
-ROWS = ("frames", "trial", "visibility", "memory", "paper", "users", "scaling")
+ROWS = ("frames", "trial", "visibility", "memory", "paper", "users", "scaling", "live")
 """The groups of rows of ``walker bench`` (``--rows``)."""
 
 USERS = (1, 2, 4, 8)
@@ -170,17 +171,6 @@ def _kernel_loop(pts, segs, n, n_static, out, fw, iw) -> int:
     return total
 
 
-def _rss_mb() -> float:
-    """Current resident set size of this process (Linux /proc; else the peak from getrusage)."""
-    try:
-        with open("/proc/self/statm") as fh:
-            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
-    except (OSError, ValueError):
-        import resource
-
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
 def bench_memory(world: World, controller: str = "arc", *, paths: int = 1000,
                  slots: int = 16) -> tuple[float, float, int]:
     """RSS after the first ``slots`` trials and after ``paths`` trials: ``(MB, MB, frames)``."""
@@ -194,8 +184,8 @@ def bench_memory(world: World, controller: str = "arc", *, paths: int = 1000,
     for i, r in enumerate(sim.run(range(paths)), start=1):
         frames += r.frames
         if i == slots:
-            first = _rss_mb()
-    last = _rss_mb()
+            first = rss_mb()
+    last = rss_mb()
     return first, last, frames
 
 
@@ -258,6 +248,10 @@ class BenchSettings:
     edges: Sequence[int] | None = None
     frames_edges: Sequence[int] | None = None
     queries: int = 2000
+    live_users: Sequence[int] = (1, 4, 8)
+    """Users of the ``live`` rows (:func:`walker.analysis.livebench.bench_live`): ARC in the
+    Exp 2 room at 90 Hz, one row per number."""
+    live_seconds: float = 10.0
     plot: str | os.PathLike | None = None
 
     def __post_init__(self) -> None:
@@ -328,11 +322,29 @@ def run_benchmarks(settings: BenchSettings | None = None) -> list[BenchRow]:
                     f"lockstep ({lockstep * n} user slots)"))
     if "scaling" in wanted:
         out += _scaling_rows(exp1, s)
+    if "live" in wanted:
+        out += _live_rows(exp2, s)
     if "paper" in wanted and s.paper_paths:
         wall = bench_paper(s.paper_paths)
         out.append(BenchRow(f"walker paper --paths {s.paper_paths}, 2 workers", wall / 60, "min",
                             "≤ 1.5 (100 paths)", f"{wall:.0f} s wall, 4 experiments × 4 "
                                                 "controllers"))
+    return out
+
+
+def _live_rows(exp2: World, s: BenchSettings) -> list[BenchRow]:
+    from walker.analysis.livebench import bench_live
+
+    out = []
+    for n in s.live_users:
+        t = bench_live(exp2, "arc", n, seconds=s.live_seconds)
+        who = f"{n} user{'s' if n > 1 else ''} at 90 Hz, arc, exp2 room"
+        out.append(BenchRow(f"live decision time p99, {who}", t.decision_p99_ms, "ms",
+                            "≤ 1 (4 users)", f"p50 {t.decision_p50_ms:.2f} ms, {t.frames} frames"))
+        out.append(BenchRow(
+            f"live round trip p99, {who}", t.rtt_p99_ms, "ms", "≤ 3 (4 users)",
+            f"p50 {t.rtt_p50_ms:.2f} ms; {t.late} of {t.answers} answers later than a frame; "
+            f"server RSS {t.rss_start_mb:.1f} → {t.rss_end_mb:.1f} MB over {s.live_seconds:g} s"))
     return out
 
 

@@ -67,7 +67,7 @@ def _add_metric_option(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The ``walker`` argument parser (one subcommand per task)."""
     from walker import __version__
-    from walker.cli import pictures
+    from walker.cli import live, pictures
 
     parser = _Parser(prog="walker", description=_DESCRIPTION, epilog=_EPILOG)
     parser.add_argument("--version", action="version", version=f"walker {__version__}")
@@ -170,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "%(default)s; the paper uses 100)")
     p.add_argument("--rows", type=_bench_rows, default=None, metavar="GROUP,...",
                    help="run only these groups of rows: frames, trial, visibility, memory, "
-                        "paper, users, scaling (default: all)")
+                        "paper, users, scaling, live (default: all)")
     p.add_argument("--users", type=_users, default=(1, 2, 4, 8), metavar="N,N,...",
                    help="numbers of users of the user-frames/s rows (default: 1,2,4,8)")
     p.add_argument("--waypoints", type=_positive_int, default=None, metavar="N",
@@ -184,6 +184,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "rows' Vis-Poly frames/s (default: 200,2000,10000,20000)")
     p.add_argument("--queries", type=_positive_int, default=2000, metavar="N",
                    help="random observers per world of the scaling rows (default: %(default)s)")
+    p.add_argument("--live-users", type=_users, default=(1, 4, 8), metavar="N,N,...",
+                   help="numbers of users of the live rows (default: 1,4,8)")
+    p.add_argument("--live-seconds", type=_positive_int, default=10, metavar="S",
+                   help="seconds each live row streams poses at 90 Hz (default: %(default)s)")
     p.add_argument("--plot", default=None, metavar="PNG",
                    help="write the scaling rows' figure (µs per query and frames/s against "
                         "the edge count) to this file")
@@ -206,6 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "the first input's)")
 
     pictures.add_parsers(sub)
+    live.add_parsers(sub)
     return parser
 
 
@@ -525,19 +530,21 @@ def _cmd_bench(args) -> int:
         trial_paths=args.trial_paths, memory_paths=args.memory_paths,
         paper_paths=args.paper_paths, rows=args.rows, users=args.users,
         waypoints=args.waypoints, edges=args.edges, frames_edges=args.frames_edges,
-        queries=args.queries, plot=args.plot))
+        queries=args.queries, plot=args.plot, live_users=args.live_users,
+        live_seconds=args.live_seconds))
     print(format_rows(rows))
     return 0
 
 
 def _commands() -> dict:
+    from walker.cli import live as cli_live
     from walker.cli import pictures as cli_render
 
     return {"run": _cmd_run, "compare": _cmd_compare, "paper": _cmd_paper,
             "experiment": _cmd_experiment, "validate": _cmd_validate, "list": _cmd_list,
             "import": _cmd_import,
             "bench": _cmd_bench,
-            **cli_render.COMMANDS}
+            **cli_render.COMMANDS, **cli_live.COMMANDS}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
