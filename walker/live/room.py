@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -40,7 +41,10 @@ from walker.simulation.sim import BatchSimulation, SimOptions
 from walker.types import Pose
 from walker.world import World
 
-__all__ = ["LiveRoom", "LiveSettings", "live_world"]
+__all__ = ["LiveRoom", "LiveSettings", "live_world", "STEP_TIMES_KEPT"]
+
+STEP_TIMES_KEPT = 200_000
+"""Step times a room keeps (37 minutes at 90 Hz)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -148,7 +152,9 @@ class LiveRoom:
         self.sim.live[:] = False
         self.session._results.clear()
         self.sim._place_users(self.sim._group_mask(0), set_old=True)
-        self.step_s: list[float] = []  # the compute time of each step (walker bench --rows live)
+        # the compute time of the last steps (walker bench --rows live); bounded, so a room that
+        # runs for hours does not grow
+        self.step_s: deque[float] = deque(maxlen=STEP_TIMES_KEPT)
         if recorder is not None:
             recorder.open(self)
 
