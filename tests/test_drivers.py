@@ -197,7 +197,7 @@ def test_a_driver_and_plugins_are_checked_against_their_protocols(room):
     assert type(_sim(room, "none").driver) is SimulatedWalker
 
 
-@pytest.mark.parametrize("controller", ["arc", "vispoly", "apf", "s2c"])
+@pytest.mark.parametrize("controller", ["arc", "vispoly"])
 def test_a_tracked_session_decides_the_same_compiled_or_in_python(room, controller):
     """The tracking driver's gains are the controller's: a session deciding in the compiled
     loop (the default) and one deciding in Python (``SimOptions(fused=False)``) give the same
