@@ -62,6 +62,19 @@ def test_run_writes_trials(tmp_path, capsys):
     assert "resets mean" in capsys.readouterr().out
 
 
+def test_a_traced_run_with_several_users_keeps_every_users_trace(tmp_path):
+    """One trace file per user of each path: the users of a path do not overwrite each other's."""
+    out = tmp_path / "users"
+    assert main(["run", str(ROOT / "worlds/empty-square.yaml"), "--controller", "none",
+                 "--paths", "1", "--users", "2", "--seed", "1", "--out", str(out),
+                 "--workers", "1", "--trace"]) == 0
+    names = sorted(p.name for p in (out / "traces").glob("*.csv"))
+    assert names == ["empty-square_none_users2_path0000_user0.csv",
+                     "empty-square_none_users2_path0000_user1.csv"]
+    first, second = ((out / "traces" / n).read_text().splitlines()[1] for n in names)
+    assert first != second  # two users, two walks
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

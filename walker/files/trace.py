@@ -34,17 +34,22 @@ def trace_cells(row: np.ndarray) -> list[str]:
 
 
 def trace_name(result: TrialResult) -> str:
-    return trace_file_name(result.world, result.controller, result.path)
+    return trace_file_name(result.world, result.controller, result.path, result.users,
+                           result.user)
 
 
-def trace_file_name(world: str, controller: str, path: int) -> str:
-    """The trace file's name of trial ``path`` of ``controller`` in ``world``."""
+def trace_file_name(world: str, controller: str, path: int, users: int = 1, user: int = 0) -> str:
+    """The trace file's name of user ``user`` of ``users`` on path ``path`` of ``controller`` in
+    ``world``: ``<world>_<controller>_path<k>.csv`` for one user,
+    ``<world>_<controller>_users<n>_path<k>_user<u>.csv`` for several (one file per user)."""
     safe = "".join(c if c.isalnum() or c in "-_=," else "_" for c in controller)
-    return f"{world}_{safe}_path{path:04d}.csv"
+    if users == 1:
+        return f"{world}_{safe}_path{path:04d}.csv"
+    return f"{world}_{safe}_users{users}_path{path:04d}_user{user}.csv"
 
 
 def write_trace(folder: str | Path, result: TrialResult) -> Path:
-    """Write ``result.trace`` to ``folder/<world>_<controller>_path<k>.csv`` (atomically).
+    """Write ``result.trace`` to ``folder/`` :func:`trace_file_name` (atomically).
 
     Columns: ``frame, t_s, phys_x, phys_y, phys_heading_rad, virt_x, virt_y, virt_heading_rad,
     mode (walk/turn/reset/still), g_r, g_t, curvature_rad_per_s, reset_started`` and, for worlds

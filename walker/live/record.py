@@ -89,13 +89,14 @@ class Recorder:
         self._results = ResultsFile(self.folder / "trials.csv")
         self._traces: dict[int, tuple] = {}  # user -> (file, writer) of the trial walking
         self._label = (room.world.label, room.sim.controller.name)
+        self._users = room.users
 
     def join(self, frame: int, u: int, phys: Pose, virt: Pose, trial: int) -> None:
         self._in.writerow(["join", frame, u, _f(time.time()), _f(phys.x_m), _f(phys.y_m),
                            _f(phys.heading_rad), -1, trial, _f(virt.x_m), _f(virt.y_m),
                            _f(virt.heading_rad)])
         self._inputs.flush()
-        fh = open(self.folder / "traces" / trace_file_name(*self._label, trial), "w",  # noqa: SIM115
+        fh = open(self.folder / "traces" / trace_file_name(*self._label, trial, self._users, u), "w",  # noqa: SIM115
                   newline="", encoding="utf-8")
         w = csv.writer(fh)
         w.writerow([*TRACE_COLUMNS, "wall_time_s"])
