@@ -493,6 +493,20 @@ def _walker(*args, timeout=120):
                           text=True, timeout=timeout)
 
 
+def test_serve_on_a_port_in_use_is_one_line(world):
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        r = _walker("serve", str(world.source), "--controller", "s2c", "--port", str(port),
+                    timeout=60)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [
+        f"walker: error: walker serve: cannot listen on 127.0.0.1:{port}: address already in use"]
+
+
 def test_serve_and_replay_from_the_command_line(world, tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "walker", "serve", str(world.source),
                              "--controller", "s2c", "--port", "0", "--record", str(tmp_path)],
@@ -520,6 +534,9 @@ def test_serve_and_replay_from_the_command_line(world, tmp_path):
     (["serve", "WORLD", "--controller", "s2c", "--set", "rate_hz=-1"], "rate_hz"),
     (["serve", "WORLD", "--controller", "s2c", "--host", "0.0.0.0"], "--token"),
     (["serve", "WORLD", "--controller", "s2c", "--port", "99999"], "port"),
+    (["serve", "WORLD", "--controller", "s2c", "--users", "100000"], "--users must be 1 to"),
+    (["serve", "WORLD", "--controller", "s2c", "--record", "/proc/nope"],
+     "cannot record a live session there"),
     (["replay", "TMP"], "no recorded live session"),
 ])
 def test_bad_serve_and_replay_input_is_one_line(world, tmp_path, args, message):

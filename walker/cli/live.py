@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import os
 import signal
 import sys
 
@@ -84,7 +85,11 @@ def _cmd_serve(args) -> int:
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, stop.set)
         task = asyncio.create_task(server.run(started=started, stop=stop))
-        await started.wait()
+        up = asyncio.create_task(started.wait())
+        await asyncio.wait({task, up}, return_when=asyncio.FIRST_COMPLETED)
+        if task.done():  # it could not start (the port is taken, ...): its error, not a hang
+            up.cancel()
+            task.result()
         where = f"{args.host}:{server.bound_port}"
         print(f"walker serve: {world.label}, {spec.label}, {args.users} user(s) at "
               f"{room.settings.rate_hz:g} Hz on ws://{where}/ - the page: http://{where}/"
@@ -95,8 +100,8 @@ def _cmd_serve(args) -> int:
         asyncio.run(main())
     except OSError as e:
         from walker.errors import ConfigError
-        raise ConfigError(f"walker serve: cannot listen on {args.host}:{args.port}: "
-                          f"{e.strerror or e}") from None
+        why = os.strerror(e.errno).lower() if e.errno else str(e)
+        raise ConfigError(f"walker serve: cannot listen on {args.host}:{args.port}: {why}") from None
     n = len(room.results)
     print(f"walker serve: stopped; {n} trial(s)" + (
         f" recorded in {room.recorder.folder}" if room.recorder else ""), file=sys.stderr)

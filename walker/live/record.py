@@ -64,6 +64,13 @@ class Recorder:
         self.folder: Path | None = None
 
     def open(self, room) -> None:
+        try:
+            self._open(room)
+        except OSError as e:
+            raise ConfigError(f"{self.root}: cannot record a live session there: "
+                              f"{e.strerror or e}") from None
+
+    def _open(self, room) -> None:
         stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
         self.folder = self.root / f"session-{stamp}-{os.getpid()}"
         (self.folder / "traces").mkdir(parents=True, exist_ok=False)

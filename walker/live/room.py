@@ -27,7 +27,8 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from walker.controllers import make_controller
-from walker.defaults import LIVE_PARAMS
+from walker.defaults import LIVE_PARAMS, MAX_USERS
+from walker.errors import ConfigError
 from walker.geometry import is_legal
 from walker.live.protocol import Join, PoseMessage, ProtocolError, pose_fields
 from walker.params import resolve_params
@@ -127,6 +128,8 @@ class LiveRoom:
                  settings: Mapping[str, Any] | None = None, seed: int = 0, recorder=None,
                  clock: Callable[[], float] = time.monotonic, trace: bool = False) -> None:
         self.settings = LiveSettings.resolve(settings)
+        if not 1 <= int(users) <= MAX_USERS:
+            raise ConfigError(f"walker serve: --users must be 1 to {MAX_USERS}, got {users}")
         self.users = int(users)
         self.world = live_world(world, self.users, self.settings.rate_hz)
         self.controller_name = controller
