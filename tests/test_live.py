@@ -370,6 +370,33 @@ def test_replay_finds_a_changed_decision_and_survives_a_killed_server(world, tmp
     assert rep.frames > 100 and (tmp_path / "kept" / "trials.csv").exists()
 
 
+def test_a_recording_that_fails_stops_and_the_room_goes_on(world, tmp_path, capsys):
+    """A full disk mid-session: the recording stops, the room walks on, every answer from then
+    on warns, the rows written before stay and replay."""
+    clock = Clock()
+    rec = Recorder(tmp_path)
+    room = LiveRoom(world, "s2c", clock=clock, recorder=rec)
+    room.join(_join(0))
+    for seq in range(1, 30):
+        _walk(room, clock, 0, 0.01 * seq, 0.0, 0.0, seq)
+        assert room.step()[0]["warnings"] == []
+
+    def full(*args):
+        raise OSError(28, "No space left on device")
+
+    rec.frame = full
+    _walk(room, clock, 0, 0.30, 0.0, 0.0, 30)
+    a = room.step()[0]
+    assert a["safety"]["action"] == "go" and a["physical"]["x_m"] == 0.30
+    assert a["warnings"][-1]["code"] == "recording_stopped"
+    assert "No space left on device" in a["warnings"][-1]["detail"]
+    assert "the recording stopped at frame 29" in capsys.readouterr().err
+    _walk(room, clock, 0, 0.31, 0.0, 0.0, 31)
+    assert room.step()[0]["warnings"][-1]["code"] == "recording_stopped"
+    room.close()
+    assert replay(rec.folder).frames == 29
+
+
 def test_replay_refuses_what_is_not_a_session(tmp_path, world):
     with pytest.raises(ConfigError, match="no session.json"):
         replay(tmp_path)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -143,6 +144,7 @@ class LiveRoom:
                                    driver=TrackedPoses())
         self.clock = clock
         self.recorder = recorder
+        self.recording_error = ""
         self.frame_no = 0
         self.results: list[TrialResult] = []
         self._users = [_User() for _ in range(self.users)]
@@ -208,8 +210,7 @@ class LiveRoom:
             phys = Pose(x_m=msg.x_m, y_m=msg.y_m, heading_rad=msg.heading_rad)
             virt = self._virtual_start(phys)
             self.start_user(u, phys, virt, self._trial_no)
-            if self.recorder is not None:
-                self.recorder.join(self.frame_no, u, phys, virt, self._trial_no)
+            self._record("join", self.frame_no, u, phys, virt, self._trial_no)
             self._trial_no += 1
         st.connected = True
         st.disconnected_at = math.nan
@@ -265,8 +266,7 @@ class LiveRoom:
         st.pending = None
         result = self.session.finish(u)
         self.results.append(result)
-        if self.recorder is not None:
-            self.recorder.leave(self.frame_no, u, result)
+        self._record("leave", self.frame_no, u, result)
         return result
 
     def expire(self) -> list[int]:
@@ -377,7 +377,7 @@ class LiveRoom:
                 st.pending = None
             poses[u] = st.applied
         if self.recorder is not None:
-            self.recorder.frame(self.frame_no, poses, [u in answered for u in range(self.users)],
+            self._record("frame", self.frame_no, poses, [u in answered for u in range(self.users)],
                                 [answered[u][0] if u in answered else -1
                                  for u in range(self.users)])
         self.session.frame(physical_pose=poses)
@@ -388,8 +388,7 @@ class LiveRoom:
         for u, st in enumerate(self._users):
             if st.walking:
                 st.was_resetting = snap.resetting[u]
-        if self.recorder is not None:
-            self.recorder.decisions(self)
+        self._record("decisions", self)
         self.step_s.append(time.perf_counter() - t0)
         return answers
 
@@ -432,6 +431,8 @@ class LiveRoom:
         elif gap < self.settings.warn_clearance_m:
             warnings.append({"code": "near_obstacle", "gap_m": gap})
         warnings += [{"code": "late", "detail": n} for n in (notes or [])]
+        if self.recording_error:
+            warnings.append({"code": "recording_stopped", "detail": self.recording_error})
         action = "stop" if stop else "reset" if state in ("start", "turning") else "go"
         px, py, ph = z.phys[u]
         vx, vy, vh = z.virt[u]
@@ -449,6 +450,24 @@ class LiveRoom:
                        for j, p in enumerate(z.phys) if j != u and z.live[j]],
         }
 
+    def _record(self, what: str, *args) -> None:
+        """Tell the recorder; a recording that fails (a full disk) stops, the room goes on, and
+        every answer from then on says so (the rows written before are kept)."""
+        if self.recorder is None:
+            return
+        try:
+            getattr(self.recorder, what)(*args)
+        except OSError as e:
+            self.recording_error = (f"the recording stopped at frame {self.frame_no}: "
+                                    f"{e.strerror or e}; the rows written before are kept")
+            print(f"walker serve: {self.recording_error}", file=sys.stderr, flush=True)
+            recorder, self.recorder = self.recorder, None
+            if what != "close":
+                try:
+                    recorder.close()
+                except OSError:
+                    pass
+
     def connected(self, u: int) -> bool:
         return self._users[u].connected
 
@@ -457,6 +476,5 @@ class LiveRoom:
         for u, st in enumerate(self._users):
             if st.walking:
                 self.finish_user(u)
-        if self.recorder is not None:
-            self.recorder.close()
+        self._record("close")
         return self.results
