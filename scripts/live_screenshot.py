@@ -7,15 +7,13 @@ the page in headless Chromium walking straight into a wall, photographed when th
 from __future__ import annotations
 
 import argparse
-import asyncio
 import shutil
-import threading
 
 from playwright.sync_api import sync_playwright
 
 from walker.files.worldfile import load_world
 from walker.live.room import LiveRoom
-from walker.live.server import LiveServer
+from walker.live.server import ServerThread
 
 
 def main() -> None:
@@ -25,32 +23,19 @@ def main() -> None:
     ap.add_argument("--out", default="media/live.png")
     ap.add_argument("--start", default="x=0&y=-2&heading=0.4", help="the page's start pose")
     args = ap.parse_args()
-    server = LiveServer(LiveRoom(load_world(args.world), args.controller), "127.0.0.1", 0)
-    loop, stop, started = asyncio.new_event_loop(), asyncio.Event(), threading.Event()
-
-    async def serve() -> None:
-        ev = asyncio.Event()
-        task = asyncio.create_task(server.run(started=ev, stop=stop))
-        await ev.wait()
-        started.set()
-        await task
-
-    thread = threading.Thread(target=lambda: loop.run_until_complete(serve()), daemon=True)
-    thread.start()
-    started.wait(60)
+    served = ServerThread(LiveRoom(load_world(args.world), args.controller))
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=shutil.which("chromium"), headless=True,
                                     args=["--no-sandbox", "--disable-gpu"])
         page = browser.new_page(viewport={"width": 1400, "height": 540})
-        page.goto(f"http://127.0.0.1:{server.bound_port}/?walk=wall&connect=1&{args.start}")
+        page.goto(f"http://127.0.0.1:{served.port}/?walk=wall&connect=1&{args.start}")
         page.wait_for_function("window.walkerLive.resets >= 2", timeout=120_000)
         page.wait_for_function(
             "document.getElementById('instruction').textContent.startsWith('RESET')",
             timeout=120_000)
         page.screenshot(path=args.out)
         browser.close()
-    loop.call_soon_threadsafe(stop.set)
-    thread.join(30)
+    served.close()
     print(f"wrote {args.out}")
 
 

@@ -9,7 +9,6 @@ import json
 import math
 import subprocess
 import sys
-import threading
 
 import numpy as np
 import pytest
@@ -21,7 +20,7 @@ from walker.files.trace import read_trace
 from walker.live.protocol import Join, Leave, PoseMessage, ProtocolError, parse_message
 from walker.live.record import Recorder, replay
 from walker.live.room import LiveRoom
-from walker.live.server import LiveServer
+from walker.live.server import LiveServer, ServerThread
 from walker.resets import make_reset_policy
 from walker.simulation.drivers import TrackedPoses
 from walker.simulation.frame import TRACE_COLUMNS
@@ -410,36 +409,9 @@ def test_replay_refuses_what_is_not_a_session(tmp_path, world):
 
 
 # --- the server and its clients ---------------------------------------------------------------------
-class Served:
-    """A LiveServer on a free loopback port in a thread of its own."""
-
-    def __init__(self, room, token=None, host="127.0.0.1"):
-        self.server = LiveServer(room, host, 0, token)
-        self.loop = asyncio.new_event_loop()
-        self.stop = asyncio.Event()
-        started = threading.Event()
-
-        async def main():
-            ev = asyncio.Event()
-            task = asyncio.create_task(self.server.run(started=ev, stop=self.stop))
-            await ev.wait()
-            started.set()
-            await task
-
-        self.thread = threading.Thread(target=lambda: self.loop.run_until_complete(main()),
-                                       daemon=True)
-        self.thread.start()
-        assert started.wait(30)
-        self.url = f"ws://127.0.0.1:{self.server.bound_port}/"
-
-    def close(self):
-        self.loop.call_soon_threadsafe(self.stop.set)
-        self.thread.join(30)
-
-
 @pytest.fixture
 def served(world):
-    s = Served(LiveRoom(world, "arc", users=2))
+    s = ServerThread(LiveRoom(world, "arc", users=2))
     yield s
     s.close()
 
@@ -491,7 +463,7 @@ def test_a_token_is_required_off_loopback_and_checked(world):
     room = LiveRoom(world, "s2c")
     with pytest.raises(ConfigError, match="give --token"):
         LiveServer(room, "0.0.0.0", 0, None)
-    s = Served(room, token="sesame")
+    s = ServerThread(room, token="sesame")
     try:
         with pytest.raises(live.LiveError, match="wrong or missing token"):
             live.connect(s.url, user=0, pose=(0.0, 0.0, 0.0))
@@ -502,7 +474,7 @@ def test_a_token_is_required_off_loopback_and_checked(world):
 
 
 def test_a_disconnected_client_resumes_its_trial(world):
-    s = Served(LiveRoom(world, "s2c", settings={"linger_s": 30.0}))
+    s = ServerThread(LiveRoom(world, "s2c", settings={"linger_s": 30.0}))
     try:
         c = live.connect(s.url, user=0, pose=(0.0, 0.0, 0.0))
         c.step(0.01, 0.0, 0.0, DT)

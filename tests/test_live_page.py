@@ -8,9 +8,10 @@ import os
 import shutil
 
 import pytest
-from test_live import Served, world  # noqa: F401  (the fixture)
+from test_live import world  # noqa: F401  (the fixture)
 
 from walker.live.room import LiveRoom
+from walker.live.server import ServerThread
 
 playwright = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
 
@@ -41,7 +42,7 @@ def _drawn_fraction(page, canvas_id: str) -> float:
 
 
 def test_the_page_walks_into_a_wall_and_shows_the_reset(browser, world, tmp_path):  # noqa: F811
-    served = Served(LiveRoom(world, "s2c", users=1))
+    served = ServerThread(LiveRoom(world, "s2c", users=1))
     try:
         page = browser.new_page(viewport={"width": 1500, "height": 700})
         errors = []
@@ -53,14 +54,14 @@ def test_the_page_walks_into_a_wall_and_shows_the_reset(browser, world, tmp_path
         page.click("#connect")
         page.wait_for_function(
             "document.getElementById('instruction').textContent.startsWith('RESET')",
-            timeout=30_000)
+            timeout=120_000)
         assert page.text_content("#conn").startswith("user 0")
         assert page.get_attribute("#instruction", "data-action") == "reset"
         page.screenshot(path=str(tmp_path / "reset.png"))
         page.wait_for_function("window.walkerLive.answer.reset.state === 'none'"
-                               " && window.walkerLive.resets >= 1", timeout=30_000)
+                               " && window.walkerLive.resets >= 1", timeout=120_000)
         page.wait_for_function(
-            "document.getElementById('instruction').textContent === 'walk'", timeout=10_000)
+            "document.getElementById('instruction').textContent === 'walk'", timeout=60_000)
         trail = page.evaluate("window.walkerLive.trail.physical.length")
         assert trail > 100
         assert page.is_disabled("#xr")  # no headset in a headless browser

@@ -14,7 +14,6 @@ import asyncio
 import math
 import multiprocessing
 import os
-import threading
 import time
 from typing import NamedTuple
 
@@ -100,29 +99,17 @@ def bench_live(world: World, controller: str, users: int, *, seconds: float = 10
     """``users`` clients streaming poses at the live rate for ``seconds`` to a room of
     ``controller`` in ``world``'s physical room."""
     from walker.live.room import LiveRoom
-    from walker.live.server import LiveServer
+    from walker.live.server import ServerThread
 
     room = LiveRoom(world, controller, users=users, seed=seed)
-    server = LiveServer(room, "127.0.0.1", 0)
-    loop, stop, started = asyncio.new_event_loop(), asyncio.Event(), threading.Event()
-
-    async def serve() -> None:
-        ev = asyncio.Event()
-        task = asyncio.create_task(server.run(started=ev, stop=stop))
-        await ev.wait()
-        started.set()
-        await task
-
-    thread = threading.Thread(target=lambda: loop.run_until_complete(serve()), daemon=True)
-    thread.start()
-    started.wait(120)
+    served = ServerThread(room)
     # compile and warm the loop before the clock starts: one short walk
-    warm = _warm(f"ws://127.0.0.1:{server.bound_port}/", _starts(world, 1, seed)[0])
+    warm = _warm(served.url, _starts(world, 1, seed)[0])
     room.step_s.clear()
     rss0 = rss_mb()
     ctx = multiprocessing.get_context("spawn")
     queue = ctx.Queue()
-    child = ctx.Process(target=_clients, args=(f"ws://127.0.0.1:{server.bound_port}/",
+    child = ctx.Process(target=_clients, args=(served.url,
                                                _starts(world, users, seed),
                                                room.settings.rate_hz, seconds, queue))
     child.start()
@@ -130,8 +117,7 @@ def bench_live(world: World, controller: str, users: int, *, seconds: float = 10
     child.join(60)
     rss1 = rss_mb()
     steps = np.asarray(room.step_s)
-    loop.call_soon_threadsafe(stop.set)
-    thread.join(60)
+    served.close()
     del warm
     ms = 1e3
     return LiveTiming(users, len(steps), float(np.percentile(steps, 50) * ms),

@@ -15,6 +15,7 @@ import asyncio
 import hmac
 import ipaddress
 import json
+import threading
 from http import HTTPStatus
 from importlib import resources
 
@@ -27,7 +28,7 @@ from walker.errors import ConfigError
 from walker.live.protocol import Join, Leave, PoseMessage, ProtocolError, dumps, parse_message
 from walker.live.room import LiveRoom
 
-__all__ = ["LiveServer", "is_loopback", "WS_MAX_BYTES", "JOIN_TIMEOUT_S"]
+__all__ = ["LiveServer", "ServerThread", "is_loopback", "WS_MAX_BYTES", "JOIN_TIMEOUT_S"]
 
 WS_MAX_BYTES = 1 << 20
 """The WebSocket layer's own limit: a longer message closes the connection (code 1009); one
@@ -198,3 +199,35 @@ class LiveServer:
             finally:
                 ticker.cancel()
                 self.room.close()
+
+
+class ServerThread:
+    """A :class:`LiveServer` on its own event loop in a thread of this process (the tests, the
+    benchmark, the README's screenshot): started at once; :attr:`url` is its WebSocket address
+    (a free port with ``port=0``); :meth:`close` ends every trial and waits for it."""
+
+    def __init__(self, room: LiveRoom, host: str = "127.0.0.1", port: int = 0,
+                 token: str | None = None, *, timeout_s: float = 120.0) -> None:
+        self.server = LiveServer(room, host, port, token)
+        self._loop = asyncio.new_event_loop()
+        self._stop = asyncio.Event()
+        started = threading.Event()
+
+        async def main() -> None:
+            up = asyncio.Event()
+            task = asyncio.create_task(self.server.run(started=up, stop=self._stop))
+            await up.wait()
+            started.set()
+            await task
+
+        self._thread = threading.Thread(target=lambda: self._loop.run_until_complete(main()),
+                                        daemon=True)
+        self._thread.start()
+        if not started.wait(timeout_s):
+            raise RuntimeError(f"the live server did not start within {timeout_s:g} s")
+        self.port = self.server.bound_port
+        self.url = f"ws://{host}:{self.port}/"
+
+    def close(self, timeout_s: float = 60.0) -> None:
+        self._loop.call_soon_threadsafe(self._stop.set)
+        self._thread.join(timeout_s)
